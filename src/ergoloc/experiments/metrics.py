@@ -1,0 +1,124 @@
+"""Scores of the two stages and of comparisons.
+
+Stage 1 (paper Sec. VII-A) scores the learned contact likelihood p(y=1|s) on
+a uniform grid of the domain against the ground-truth occupancy: ROC AUC,
+intersection over union of ``{p >= 0.5}`` and the Brier score.  Stage 2
+(Sec. VII-B) scores the pose estimate against the true transform: translation
+error ``||t_est - t||`` and the wrapped rotation error ``|wrap(phi_est - phi)|``.
+Comparisons report success rates with Wilson score intervals.
+
+Recommended import::
+
+    from ergoloc.experiments.metrics import model_scores, pose_errors, wilson_interval
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from sklearn.metrics import roc_auc_score
+
+from ergoloc.world.transform import wrap_angle
+
+
+def model_scores(likelihood: np.ndarray, occupancy: np.ndarray) -> dict[str, float | None]:
+    """ROC AUC, IoU and Brier score of a likelihood grid against occupancy.
+
+    Parameters
+    ----------
+    likelihood : ndarray of float, any shape
+        p(y=1|s) at the grid cells, values in [0, 1].
+    occupancy : ndarray of bool, same shape
+        Ground truth: True where the cell centre lies inside an object.
+
+    Returns
+    -------
+    dict
+        ``auc`` (None when the occupancy has a single class), ``iou`` of the
+        set ``{p >= 0.5}`` against the occupied set, and ``brier``, the mean
+        squared difference between p and the occupancy indicator.
+    """
+    p = np.asarray(likelihood, dtype=float).reshape(-1)
+    occ = np.asarray(occupancy, dtype=bool).reshape(-1)
+    if p.shape != occ.shape:
+        raise ValueError(f"occupancy: shape {occupancy.shape} does not match likelihood "
+                         f"{likelihood.shape}")
+    auc = float(roc_auc_score(occ, p)) if 0 < occ.sum() < occ.size else None
+    pred = p >= 0.5
+    union = np.logical_or(pred, occ).sum()
+    iou = float(np.logical_and(pred, occ).sum() / union) if union else 1.0
+    brier = float(np.mean((p - occ) ** 2))
+    return {"auc": auc, "iou": iou, "brier": brier}
+
+
+def objects_found(object_index: np.ndarray, true_contact: np.ndarray, n_objects: int) -> int:
+    """Number of objects with at least one true contact.
+
+    Parameters
+    ----------
+    object_index : ndarray of int, shape (N,)
+        Index of the object containing (or touched at) each sample, -1 for none.
+    true_contact : ndarray of bool, shape (N,)
+        Noise-free contact indicator of each sample.
+    n_objects : int
+    """
+    idx = np.asarray(object_index)[np.asarray(true_contact, dtype=bool)]
+    idx = idx[(idx >= 0) & (idx < n_objects)]
+    return int(np.unique(idx).size)
+
+
+def pose_errors(theta_est, theta_true) -> tuple[np.ndarray, np.ndarray]:
+    """Translation and wrapped rotation errors.
+
+    Parameters
+    ----------
+    theta_est : array_like, shape (3,) or (T, 3)
+    theta_true : array_like, shape (3,)
+
+    Returns
+    -------
+    translation_error, rotation_error : ndarray, shape () or (T,)
+    """
+    est = np.asarray(theta_est, dtype=float)
+    true = np.asarray(theta_true, dtype=float)
+    trans = np.linalg.norm(est[..., :2] - true[:2], axis=-1)
+    rot = np.abs(wrap_angle(est[..., 2] - true[2]))
+    return trans, rot
+
+
+def time_to_converge(t, translation_error, rotation_error, tol_translation=0.05,
+                     tol_rotation=0.1) -> float | None:
+    """First time after which both errors stay within their tolerances.
+
+    Returns None when the errors are not within tolerance at the last sample.
+    """
+    t = np.asarray(t, dtype=float)
+    ok = (np.asarray(translation_error) <= tol_translation) & (
+        np.asarray(rotation_error) <= tol_rotation)
+    if ok.size == 0 or not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    return float(t[0] if bad.size == 0 else t[bad[-1] + 1])
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.959963984540054
+                    ) -> tuple[float, float]:
+    """95 % Wilson score interval of a binomial proportion.
+
+    Returns (0, 1) for zero trials.
+    """
+    if trials < 0 or successes < 0 or successes > trials:
+        raise ValueError(f"successes: must be in [0, trials], got {successes} of {trials}")
+    if trials == 0:
+        return 0.0, 1.0
+    p = successes / trials
+    denom = 1.0 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denom
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def intervals_overlap(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """Whether two closed intervals overlap."""
+    return a[0] <= b[1] and b[0] <= a[1]
