@@ -1,0 +1,221 @@
+"""Control-affine robot dynamics (paper Eq. 2).
+
+A robot with state ``x`` (shape ``(n,)``) and input ``u`` (shape ``(m,)``)
+evolves as
+
+    x_dot = f(x, u) = g(x) + h(x) u,
+
+with drift ``g`` and control matrix ``h``.  The explored coordinates (the
+sensing point in the search space, paper ``x_v``) are ``x[explore_index]``.
+Inputs are bounded component-wise, ``|u_i| <= u_max[i]``.
+
+Besides the continuous model, :class:`ControlAffine` provides the discrete
+maps a receding-horizon controller needs, all for a piecewise-constant input
+held over steps of length ``dt``:
+
+- ``step`` (classical RK4 by default), ``rollout`` (a sequence of steps);
+- ``step_jacobian``: the exact Jacobian ``dPhi/dx`` of the discrete step map
+  ``Phi`` (for RK4 by the chain rule through the four stages);
+- ``costate``: the discrete adjoint ``rho_j = a_j + dPhi/dx(x_j, u_j)^T rho_{j+1}``,
+  the discrete counterpart of ``rho_dot = -a - (df/dx)^T rho`` with
+  ``rho(t_i + T) = 0`` (paper Sec. IV-B);
+- ``confine``: hard walls of a box (clamp the position, stop the outward
+  motion), used by simulated plants.
+
+Subclasses implement ``drift``, ``control_matrix`` and ``dfdx``, and may
+override ``step``, ``step_jacobian``, ``rollout`` and ``costate`` with exact,
+vectorized versions when these give the same result.
+
+Recommended import::
+
+    from ergoloc.dynamics import ControlAffine
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def as_bound(u_max, n_control: int) -> np.ndarray:
+    """Validate an input bound and broadcast it to shape ``(n_control,)``.
+
+    Parameters
+    ----------
+    u_max : float or array_like, shape (n_control,)
+        Positive bound on each input component.
+    n_control : int
+        Number of inputs ``m``.
+
+    Raises
+    ------
+    ValueError
+        If the bound is not finite and > 0, or has the wrong length.
+    """
+    bound = np.asarray(u_max, dtype=float)
+    if bound.ndim == 0:
+        bound = np.full(n_control, float(bound))
+    if bound.shape != (n_control,):
+        raise ValueError(f"u_max: must be a number or {n_control} numbers, got shape {bound.shape}")
+    if not np.all(np.isfinite(bound)) or np.any(bound <= 0):
+        raise ValueError(f"u_max: must be finite and > 0, got {bound.tolist()}")
+    return bound
+
+
+class ControlAffine:
+    """Base class of control-affine dynamics ``x_dot = g(x) + h(x) u`` (Eq. 2).
+
+    Attributes
+    ----------
+    n_state : int
+        State dimension ``n``.
+    n_control : int
+        Input dimension ``m``.
+    explore_index : ndarray of int, shape (v,)
+        Indices of the explored coordinates in the state.
+    u_max : ndarray, shape (m,)
+        Component-wise input bound.
+    state_names : tuple of str, length n
+        Column names of the state, explored coordinates first where possible.
+    """
+
+    n_state: int
+    n_control: int
+    explore_index: np.ndarray
+    u_max: np.ndarray
+    state_names: tuple[str, ...]
+
+    @property
+    def dim(self) -> int:
+        """Number of explored coordinates ``v``."""
+        return int(self.explore_index.size)
+
+    # --- continuous model -------------------------------------------------------------------
+    def drift(self, x: np.ndarray) -> np.ndarray:
+        """Free response ``g(x)``, shape ``(n,)``."""
+        raise NotImplementedError
+
+    def control_matrix(self, x: np.ndarray) -> np.ndarray:
+        """Input matrix ``h(x)``, shape ``(n, m)``."""
+        raise NotImplementedError
+
+    def dfdx(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Jacobian ``df/dx`` at ``(x, u)``, shape ``(n, n)``."""
+        raise NotImplementedError
+
+    def f(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """State derivative ``g(x) + h(x) u``, shape ``(n,)``."""
+        return self.drift(x) + self.control_matrix(x) @ u
+
+    def control_gradient(self, states: np.ndarray, costates: np.ndarray) -> np.ndarray:
+        """Rows ``h(x_j)^T rho_j`` for a batch of states and costates.
+
+        Parameters
+        ----------
+        states, costates : ndarray, shape (N, n)
+
+        Returns
+        -------
+        ndarray, shape (N, m)
+        """
+        return np.stack([self.control_matrix(x).T @ r for x, r in zip(states, costates,
+                                                                       strict=True)])
+
+    # --- discrete maps ----------------------------------------------------------------------
+    def step(self, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+        """State after holding ``u`` for ``dt`` seconds (classical RK4), shape ``(n,)``."""
+        k1 = self.f(x, u)
+        k2 = self.f(x + 0.5 * dt * k1, u)
+        k3 = self.f(x + 0.5 * dt * k2, u)
+        k4 = self.f(x + dt * k3, u)
+        return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    def step_jacobian(self, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+        """Exact Jacobian of :meth:`step` with respect to ``x``, shape ``(n, n)``.
+
+        For RK4 the stage Jacobians are chained: ``K1 = A(x)``,
+        ``K2 = A(x + dt/2 k1) (I + dt/2 K1)``, ``K3 = A(x + dt/2 k2) (I + dt/2 K2)``,
+        ``K4 = A(x + dt k3) (I + dt K3)``, and ``dPhi/dx = I + dt/6 (K1 + 2K2 + 2K3 + K4)``.
+        """
+        eye = np.eye(self.n_state)
+        k1 = self.f(x, u)
+        j1 = self.dfdx(x, u)
+        x2 = x + 0.5 * dt * k1
+        k2 = self.f(x2, u)
+        j2 = self.dfdx(x2, u) @ (eye + 0.5 * dt * j1)
+        x3 = x + 0.5 * dt * k2
+        k3 = self.f(x3, u)
+        j3 = self.dfdx(x3, u) @ (eye + 0.5 * dt * j2)
+        j4 = self.dfdx(x + dt * k3, u) @ (eye + dt * j3)
+        return eye + (dt / 6.0) * (j1 + 2.0 * j2 + 2.0 * j3 + j4)
+
+    def rollout(self, x0: np.ndarray, controls: np.ndarray, dt: float) -> np.ndarray:
+        """States visited under piecewise-constant controls.
+
+        Parameters
+        ----------
+        x0 : ndarray, shape (n,)
+            Initial state.
+        controls : ndarray, shape (N, m)
+            ``controls[j]`` is held over ``[j dt, (j+1) dt)``.
+        dt : float
+            Step length in seconds.
+
+        Returns
+        -------
+        ndarray, shape (N + 1, n)
+            ``states[0] = x0`` and ``states[j+1] = step(states[j], controls[j], dt)``.
+        """
+        states = np.empty((controls.shape[0] + 1, self.n_state))
+        states[0] = x0
+        for j, u in enumerate(controls):
+            states[j + 1] = self.step(states[j], u, dt)
+        return states
+
+    def costate(self, states: np.ndarray, controls: np.ndarray, dt: float,
+                forcing: np.ndarray) -> np.ndarray:
+        """Discrete adjoint of a rollout (backward pass).
+
+        Solves ``rho_N = a_N`` and ``rho_j = a_j + dPhi/dx(x_j, u_j)^T rho_{j+1}``,
+        so that ``rho_j`` is the total derivative of a cost ``sum_j c_j(x_j)``
+        with respect to ``x_j`` when ``a_j = dc_j/dx_j``.  This is the discrete
+        form of ``rho_dot = -a - (df/dx)^T rho``, ``rho(t_i + T) = 0``.
+
+        Parameters
+        ----------
+        states : ndarray, shape (N + 1, n)
+            Output of :meth:`rollout`.
+        controls : ndarray, shape (N, m)
+        dt : float
+        forcing : ndarray, shape (N + 1, n)
+            Direct cost gradients ``a_j``.
+
+        Returns
+        -------
+        ndarray, shape (N + 1, n)
+        """
+        rho = np.empty_like(forcing)
+        rho[-1] = forcing[-1]
+        for j in range(controls.shape[0] - 1, -1, -1):
+            rho[j] = forcing[j] + self.step_jacobian(states[j], controls[j], dt).T @ rho[j + 1]
+        return rho
+
+    # --- states and walls -------------------------------------------------------------------
+    def initial_state(self, position) -> np.ndarray:
+        """State at rest at ``position`` (shape ``(v,)``), shape ``(n,)``."""
+        pos = np.asarray(position, dtype=float)
+        if pos.shape != (self.dim,):
+            raise ValueError(f"position: must have {self.dim} coordinates, got shape {pos.shape}")
+        x = np.zeros(self.n_state)
+        x[self.explore_index] = pos
+        return x
+
+    def confine(self, x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+        """Apply hard walls of the box ``[lower, upper]`` to a state.
+
+        The explored coordinates are clamped to the box; subclasses with
+        velocity states also zero the velocity components that point out of
+        the box at a wall.  Returns a new array of shape ``(n,)``.
+        """
+        out = np.array(x, dtype=float)
+        out[self.explore_index] = np.clip(out[self.explore_index], lower, upper)
+        return out

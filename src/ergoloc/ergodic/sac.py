@@ -1,0 +1,404 @@
+"""Ergodic Sequential Action Control (paper Sec. IV-B, Algorithm 1).
+
+Receding-horizon ergodic exploration after Mavrommati et al. (T-RO 2017),
+built on Sequential Action Control (Ansari and Murphey, T-RO 2016).  At each
+sampling time ``t_i`` with state ``x_i``:
+
+1. simulate ``x(t)`` over ``[t_i, t_i + T]`` under the default control
+   ``u_def`` (the previously applied plan shifted on by one step);
+2. form ``c_k`` from the past (window ``Delta t_E``) plus the simulated future;
+3. integrate the adjoint ``rho`` backward from ``rho(t_i + T) = 0`` with
+   ``rho_dot = -(2q/T) sum_k Lambda_k (c_k - phi_k) dF_k/dx - (df/dx)^T rho``
+   plus the gradient of a wall barrier;
+4. ``u_*(t) = (Omega + R^T)^(-1) [Omega u_def + h(x)^T rho alpha_d]`` with
+   ``Omega = h^T rho rho^T h`` and ``alpha_d = -alpha_gain J`` (the desired rate
+   of change of the cost, proportional to the current cost);
+5. ``tau = argmin`` over the window of the mode insertion gradient
+   ``dJ/dlambda = rho^T (f(x, u_*) - f(x, u_def)) = rho^T h (u_* - u_def)``;
+6. saturate ``u_*(tau)`` component-wise to ``|u_i| <= u_max``;
+7. choose the application duration ``lambda`` by a line search: starting from
+   ``lambda_0``, halve until the simulated cost passes the Armijo test
+   ``J(lambda) <= J + armijo lambda dJ/dlambda``.
+
+The action ``u_*(tau)`` replaces the plan on ``[tau - lambda/2, tau + lambda/2]``;
+the control returned for the next ``dt`` is the first step of that plan, and
+the plan becomes the next default control.
+
+Discretization: the plan is piecewise constant on steps of ``dt`` (a step
+partly covered by the action gets the time average of the two controls);
+``c_k`` of the future are the states at the ends of the ``N = T/dt`` steps,
+each weighted by ``dt``; the adjoint is the exact discrete adjoint of the
+rollout (``rho_j = dJ/dx_j``), and the sensitivity of the cost to the control
+of step ``j`` is ``h(x_j)^T rho_{j+1}``.
+
+Cost scaling.  With the ``1/T``-normalized metric of Eq. 3 the cost, and with
+it ``rho`` and ``alpha_d``, shrinks as the history grows, so that ``R``
+dominates and the control loses authority.  The default ``"elapsed"`` scaling
+minimizes ``D^2 E`` instead (``D`` = past window + horizon), i.e. the squared
+norm of ``sum dt F_k - D phi_k`` of Mathew and Mezic (2011), which has the
+same minimizers at every step but keeps its size as the history grows.
+``"normalized"`` reproduces Eq. 3 literally.  The full cost is
+
+    J = q s sum_k Lambda_k S_k^2 + w_b sum_j dt b(x_j),
+    S_k = sum_past dt F_k + sum_{j=1}^N dt F_k(x_j) - D phi_k,
+
+with ``s = 1`` ("elapsed") or ``1/D^2`` ("normalized") and the barrier ``b`` of
+:mod:`ergoloc.ergodic.barrier`.
+
+Recommended import::
+
+    from ergoloc.ergodic import ErgodicSAC
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ergoloc.ergodic.barrier import box_barrier
+from ergoloc.ergodic.metric import ergodic_metric
+from ergoloc.ergodic.statistics import TrajectoryStatistics
+
+COST_SCALINGS = ("elapsed", "normalized")
+DEFAULT_CONTROLS = ("shift", "zero")
+
+
+def _positive(name: str, value) -> float:
+    value = float(value)
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name}: must be > 0, got {value}")
+    return value
+
+
+def _input_weight(R, m: int) -> np.ndarray:
+    """Validate ``R`` (number, diagonal or matrix) and return ``R^-1`` of shape ``(m, m)``."""
+    mat = np.asarray(R, dtype=float)
+    if mat.ndim == 0:
+        mat = np.full(m, float(mat))
+    if mat.shape == (m,):
+        mat = np.diag(mat)
+    if mat.shape != (m, m) or not np.all(np.isfinite(mat)):
+        raise ValueError(f"R: must be a number, {m} numbers or a {m}x{m} matrix, got shape "
+                         f"{np.shape(R)}")
+    if not np.allclose(mat, mat.T) or np.any(np.linalg.eigvalsh(mat) <= 0):
+        raise ValueError("R: must be symmetric positive definite")
+    return np.linalg.inv(mat)
+
+
+class ErgodicSAC:
+    """Receding-horizon ergodic controller (paper Algorithm 1).
+
+    Parameters
+    ----------
+    dynamics : ControlAffine
+        Robot model; its explored coordinates must match the basis dimension.
+    basis : CosineBasis
+        Basis on the search box; the target is given as coefficients on it.
+    dt : float
+        Sampling time in seconds: :meth:`control` is called every ``dt`` and
+        its output is held for ``dt``.
+    horizon : float
+        Prediction horizon ``T`` in seconds (rounded to a whole number
+        ``N >= 1`` of steps).  Default 0.7.
+    q : float
+        Metric weight.  Default 1.
+    R : float, array_like (m,) or (m, m)
+        Input weight of step 4 (symmetric positive definite).  Default 10.
+    alpha_gain : float
+        ``alpha_d = -alpha_gain J``.  Default 15 (per second).
+    window : float, optional
+        Past window ``Delta t_E`` in seconds for ``c_k``; ``None`` (default)
+        keeps the whole history.
+    barrier_weight : float
+        Weight ``w_b`` of the wall barrier.  Default 100.
+    barrier_margin : float
+        Distance inside the walls where the barrier starts, as a fraction of
+        each side length.  Default 0.05.
+    lambda0 : float
+        First application duration of the line search, seconds.  Default 0.3.
+    line_search_steps : int
+        Number of halvings of ``lambda`` after the first try.  Default 4.
+    armijo : float
+        Sufficient-decrease fraction of the line search, in (0, 1).  Default 0.1.
+    tau_window : (float, float), optional
+        Range ``[start, stop]`` of ``tau - t_i`` in seconds searched in step 5;
+        default the whole horizon.
+    default_control : {"shift", "zero"}
+        ``u_def``: the previous plan shifted on by one step (its last step
+        repeated), or zero.  Default ``"shift"``.
+    cost_scaling : {"elapsed", "normalized"}
+        See the module docstring.  Default ``"elapsed"``.
+    """
+
+    def __init__(self, dynamics, basis, dt: float, *, horizon: float = 0.7, q: float = 1.0,
+                 R=10.0, alpha_gain: float = 15.0, window: float | None = None,
+                 barrier_weight: float = 100.0, barrier_margin: float = 0.05,
+                 lambda0: float = 0.3, line_search_steps: int = 4, armijo: float = 0.1,
+                 tau_window: tuple[float, float] | None = None,
+                 default_control: str = "shift", cost_scaling: str = "elapsed"):
+        if dynamics.dim != basis.dim:
+            raise ValueError(f"dynamics: explores {dynamics.dim} coordinates but the basis is "
+                             f"{basis.dim}-D")
+        self.dynamics = dynamics
+        self.basis = basis
+        self.dt = _positive("dt", dt)
+        self.horizon_steps = max(1, int(round(_positive("horizon", horizon) / self.dt)))
+        self.horizon = self.horizon_steps * self.dt
+        self.q = _positive("q", q)
+        self._r_inv = _input_weight(R, dynamics.n_control)
+        self.alpha_gain = _positive("alpha_gain", alpha_gain)
+        self.window = window
+        if not (np.isfinite(barrier_weight) and barrier_weight >= 0):
+            raise ValueError(f"barrier_weight: must be >= 0, got {barrier_weight}")
+        self.barrier_weight = float(barrier_weight)
+        if not (0 <= barrier_margin < 0.5):
+            raise ValueError(f"barrier_margin: must be in [0, 0.5), got {barrier_margin}")
+        side = basis.upper - basis.lower
+        self._inner_lower = basis.lower + barrier_margin * side
+        self._inner_upper = basis.upper - barrier_margin * side
+        self.lambda0 = _positive("lambda0", lambda0)
+        if int(line_search_steps) != line_search_steps or line_search_steps < 0:
+            raise ValueError(f"line_search_steps: must be an integer >= 0, got "
+                             f"{line_search_steps}")
+        self._lambdas = self.lambda0 * 0.5 ** np.arange(int(line_search_steps) + 1)
+        if not 0 < armijo < 1:
+            raise ValueError(f"armijo: must be in (0, 1), got {armijo}")
+        self.armijo = float(armijo)
+        start, stop = (0.0, self.horizon) if tau_window is None else map(float, tau_window)
+        if not 0 <= start < stop:
+            raise ValueError(f"tau_window: must satisfy 0 <= start < stop, got "
+                             f"({start}, {stop})")
+        self._tau_lo = min(int(np.floor(start / self.dt)), self.horizon_steps - 1)
+        self._tau_hi = max(self._tau_lo + 1,
+                           min(int(np.ceil(stop / self.dt)), self.horizon_steps))
+        if default_control not in DEFAULT_CONTROLS:
+            raise ValueError(f"default_control: must be one of {DEFAULT_CONTROLS}, got "
+                             f"{default_control!r}")
+        self.default_control = default_control
+        if cost_scaling not in COST_SCALINGS:
+            raise ValueError(f"cost_scaling: must be one of {COST_SCALINGS}, got "
+                             f"{cost_scaling!r}")
+        self.cost_scaling = cost_scaling
+        self._stats = TrajectoryStatistics(basis, window)
+        self._edges = self.dt * np.arange(self.horizon_steps + 1)
+        self._phik: np.ndarray | None = None
+        self._clear(0.0)
+
+    # --- state ------------------------------------------------------------------------------
+    def _clear(self, t0: float) -> None:
+        self._stats.reset()
+        self._t = float(t0)
+        self._plan = np.zeros((self.horizon_steps, self.dynamics.n_control))
+        self._predicted: np.ndarray | None = None
+
+    def reset(self, x0, t0: float = 0.0) -> None:
+        """Start a new run at state ``x0`` (shape ``(n,)``) and time ``t0`` seconds.
+
+        Clears the history and the plan; the target is kept.
+
+        Raises
+        ------
+        ValueError
+            If ``x0`` has the wrong shape, is not finite, or its explored
+            coordinates lie outside the box.
+        """
+        x = self._check_state(x0, "x0")
+        pos = x[self.dynamics.explore_index]
+        if np.any(pos < self.basis.lower) or np.any(pos > self.basis.upper):
+            raise ValueError(f"x0: position {pos.tolist()} is outside the box "
+                             f"[{self.basis.lower.tolist()}, {self.basis.upper.tolist()}]")
+        if not np.isfinite(t0):
+            raise ValueError(f"t0: must be finite, got {t0}")
+        self._clear(t0)
+
+    def set_target(self, phik) -> None:
+        """Set the target coefficients ``phi_k`` (shape ``(n,)``); the history is kept."""
+        p = np.asarray(phik, dtype=float)
+        if p.shape != (self.basis.size,):
+            raise ValueError(f"phik: must have shape ({self.basis.size},), got {p.shape}")
+        if not np.all(np.isfinite(p)):
+            raise ValueError("phik: must be finite")
+        self._phik = p.copy()
+
+    @property
+    def t(self) -> float:
+        """Time of the next control call, seconds."""
+        return self._t
+
+    @property
+    def statistics(self) -> TrajectoryStatistics:
+        """The recorded history (window ``Delta t_E``)."""
+        return self._stats
+
+    @property
+    def plan(self) -> np.ndarray:
+        """Planned controls over the horizon after the last call, shape ``(N, m)``."""
+        return self._plan.copy()
+
+    @property
+    def predicted_states(self) -> np.ndarray | None:
+        """States predicted under :attr:`plan` at the last call, shape ``(N + 1, n)``."""
+        return None if self._predicted is None else self._predicted.copy()
+
+    @property
+    def metric(self) -> float:
+        """Ergodic metric (Eq. 3) of the recorded history against the current target.
+
+        Raises
+        ------
+        RuntimeError
+            Before a target is set or before the first call of :meth:`control`.
+        """
+        return ergodic_metric(self._stats.ck, self._target(), self.basis.lambda_k, self.q)
+
+    def _target(self) -> np.ndarray:
+        if self._phik is None:
+            raise RuntimeError("phik: call set_target() before using the controller")
+        return self._phik
+
+    def _check_state(self, x, name: str = "x") -> np.ndarray:
+        arr = np.asarray(x, dtype=float)
+        if arr.shape != (self.dynamics.n_state,):
+            raise ValueError(f"{name}: must have shape ({self.dynamics.n_state},), got "
+                             f"{arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name}: must be finite")
+        return arr
+
+    # --- cost and adjoint -------------------------------------------------------------------
+    def _offset(self, phik: np.ndarray) -> tuple[np.ndarray, float]:
+        """``sum_past dt F_k - D phi_k`` and the scale ``s`` of the ergodic term."""
+        total = self._stats.duration + self.horizon
+        scale = 1.0 if self.cost_scaling == "elapsed" else 1.0 / (total * total)
+        return self._stats.integral - total * phik, self.q * scale
+
+    def _cost(self, offset: np.ndarray, weight: float, fk_future: np.ndarray,
+              pos_future: np.ndarray) -> float:
+        s = offset + self.dt * fk_future.sum(axis=0)
+        cost = weight * (self.basis.lambda_k @ (s * s))
+        if self.barrier_weight > 0:
+            b, _ = box_barrier(pos_future, self._inner_lower, self._inner_upper)
+            cost += self.barrier_weight * self.dt * b.sum()
+        return float(cost)
+
+    def _cost_and_forcing(self, offset, weight, states) -> tuple[float, np.ndarray]:
+        """Cost of ``states[1:]`` and its direct gradients ``a_j`` (shape ``(N + 1, n)``)."""
+        pos = states[1:, self.dynamics.explore_index]
+        fk, dfk = self.basis.evaluate_with_gradient(pos)
+        s = offset + self.dt * fk.sum(axis=0)
+        ls = self.basis.lambda_k * s
+        cost = weight * (ls @ s)
+        grad = (2.0 * weight * self.dt) * (ls @ dfk)
+        if self.barrier_weight > 0:
+            b, db = box_barrier(pos, self._inner_lower, self._inner_upper)
+            cost += self.barrier_weight * self.dt * b.sum()
+            grad += (self.barrier_weight * self.dt) * db
+        forcing = np.zeros_like(states)
+        forcing[1:, self.dynamics.explore_index] = grad
+        return float(cost), forcing
+
+    def trajectory_cost(self, states) -> float:
+        """Cost ``J`` of a predicted trajectory after the recorded history.
+
+        Parameters
+        ----------
+        states : array_like, shape (N + 1, n)
+            ``states[0]`` is the current state (already part of the history
+            during :meth:`control`, so it does not enter the cost);
+            ``states[1:]`` are the predicted states at the ends of the steps.
+        """
+        xs = self._check_trajectory(states)
+        offset, weight = self._offset(self._target())
+        pos = xs[1:, self.dynamics.explore_index]
+        return self._cost(offset, weight, self.basis.evaluate(pos), pos)
+
+    def costate(self, states, controls) -> np.ndarray:
+        """Adjoint ``rho_j = dJ/dx_j`` along a predicted trajectory, shape ``(N + 1, n)``.
+
+        Parameters
+        ----------
+        states : array_like, shape (N + 1, n)
+            Rollout of ``controls`` from the current state.
+        controls : array_like, shape (N, m)
+        """
+        xs = self._check_trajectory(states)
+        us = np.asarray(controls, dtype=float)
+        if us.shape != self._plan.shape:
+            raise ValueError(f"controls: must have shape {self._plan.shape}, got {us.shape}")
+        offset, weight = self._offset(self._target())
+        _, forcing = self._cost_and_forcing(offset, weight, xs)
+        return self.dynamics.costate(xs, us, self.dt, forcing)
+
+    def _check_trajectory(self, states) -> np.ndarray:
+        xs = np.asarray(states, dtype=float)
+        shape = (self.horizon_steps + 1, self.dynamics.n_state)
+        if xs.shape != shape:
+            raise ValueError(f"states: must have shape {shape}, got {xs.shape}")
+        return xs
+
+    # --- Algorithm 1 ------------------------------------------------------------------------
+    def _default_plan(self) -> np.ndarray:
+        if self.default_control == "zero":
+            return np.zeros_like(self._plan)
+        u_def = np.empty_like(self._plan)
+        u_def[:-1] = self._plan[1:]
+        u_def[-1] = self._plan[-1]
+        return u_def
+
+    def control(self, x) -> np.ndarray:
+        """Control to hold over the next ``dt`` from state ``x`` (Algorithm 1).
+
+        Records ``x`` in the history for ``dt`` seconds, plans over the
+        horizon and advances the controller's clock by ``dt``.
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            Within ``|u_i| <= u_max[i]``.
+        """
+        phik = self._target()
+        x = self._check_state(x)
+        dyn, dt = self.dynamics, self.dt
+        self._stats.add(x[dyn.explore_index], dt)
+        offset, weight = self._offset(phik)
+
+        # 1-3: default rollout, c_k of past and future, adjoint.
+        u_def = self._default_plan()
+        states = dyn.rollout(x, u_def, dt)
+        cost0, forcing = self._cost_and_forcing(offset, weight, states)
+        rho = dyn.costate(states, u_def, dt, forcing)
+
+        # 4: u_* = (g g^T + R)^-1 g (g.u_def + alpha_d) with g = h^T rho (Sherman-Morrison).
+        g = dyn.control_gradient(states[:-1], rho[1:])
+        w = g @ self._r_inv
+        alpha_d = -self.alpha_gain * cost0
+        u_star = w * (((g * u_def).sum(axis=1) + alpha_d) / (1.0 + (g * w).sum(axis=1)))[:, None]
+
+        # 5: tau = argmin of the mode insertion gradient; 6: saturate.
+        dj_dlambda = (g * (u_star - u_def)).sum(axis=1)
+        j = self._tau_lo + int(np.argmin(dj_dlambda[self._tau_lo:self._tau_hi]))
+        action = np.clip(u_star[j], -dyn.u_max, dyn.u_max)
+        slope = float(g[j] @ (action - u_def[j]))
+
+        # 7: line search on the application duration.
+        plan, predicted = u_def, states
+        if slope < 0:
+            centre = self._edges[j] + 0.5 * dt
+            for lam in self._lambdas:
+                overlap = (np.minimum(self._edges[1:], centre + 0.5 * lam)
+                           - np.maximum(self._edges[:-1], centre - 0.5 * lam))
+                frac = np.clip(overlap / dt, 0.0, 1.0)
+                trial = u_def + frac[:, None] * (action - u_def)
+                trial_states = dyn.rollout(x, trial, dt)
+                pos = trial_states[1:, dyn.explore_index]
+                trial_cost = self._cost(offset, weight, self.basis.evaluate(pos), pos)
+                if trial_cost <= cost0 + self.armijo * slope * dt * frac.sum():
+                    plan, predicted = trial, trial_states
+                    break
+        self._plan = plan
+        self._predicted = predicted
+        self._t += dt
+        return plan[0].copy()
