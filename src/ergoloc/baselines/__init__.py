@@ -1,1 +1,71 @@
-"""baselines."""
+"""Baseline controllers compared against ergodic control (paper Sec. VII-C, Fig. 6).
+
+Every controller drives the same robot (``ergoloc.dynamics`` single or double
+integrator) with the same input limits and has the interface of the ergodic
+controller: ``reset(x0, t0=0.0)`` and ``control(x) -> u`` (the control for the
+next ``dt``, ``|u_i| <= u_max[i]``).
+
+- ``"eer"``: :class:`EERController`, greedy expected entropy reduction over
+  200 uniform candidates, tracked with :class:`LQRTracker`; scores from
+  :mod:`ergoloc.baselines.entropy`.
+- ``"random"``: :class:`RandomWalkController`, a reflecting random walk.
+- ``"lawnmower"``: :class:`LawnmowerController`, a boustrophedon sweep.
+
+Recommended import::
+
+    from ergoloc.baselines import make_baseline
+"""
+
+from __future__ import annotations
+
+from ergoloc.baselines.eer import EERController
+from ergoloc.baselines.entropy import binary_entropy, mutual_information, prediction_entropy
+from ergoloc.baselines.lawnmower import LawnmowerController, boustrophedon_waypoints
+from ergoloc.baselines.lqr import LQRTracker
+from ergoloc.baselines.random_walk import RandomWalkController
+
+BASELINES = ("eer", "random", "lawnmower")
+
+__all__ = [
+    "BASELINES",
+    "EERController",
+    "LQRTracker",
+    "LawnmowerController",
+    "RandomWalkController",
+    "binary_entropy",
+    "boustrophedon_waypoints",
+    "make_baseline",
+    "mutual_information",
+    "prediction_entropy",
+]
+
+
+def make_baseline(name: str, dynamics, lower, upper, dt: float, rng=None, **params):
+    """Build a baseline controller by name.
+
+    Parameters
+    ----------
+    name : {"eer", "random", "lawnmower"}
+    dynamics : ergoloc.dynamics.ControlAffine
+        Single or double integrator.
+    lower, upper : array_like, shape (v,)
+        Search box.
+    dt : float
+        Control period in seconds.
+    rng : numpy.random.Generator, optional
+        Required by ``"eer"`` and ``"random"``; not used by the deterministic
+        ``"lawnmower"`` (accepted so every baseline is built the same way).
+    **params
+        Keyword arguments of the controller class.
+
+    Returns
+    -------
+    EERController | RandomWalkController | LawnmowerController
+    """
+    if name == "eer":
+        return EERController(dynamics, lower, upper, dt, rng, **params)
+    if name == "random":
+        return RandomWalkController(dynamics, lower, upper, dt, rng, **params)
+    if name == "lawnmower":
+        return LawnmowerController(dynamics, lower, upper, dt, **params)
+    raise ValueError(f"name: must be one of {', '.join(BASELINES)}, got {name!r}")
