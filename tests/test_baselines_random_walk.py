@@ -46,11 +46,14 @@ def test_single_integrator_stays_inside_and_obeys_the_speed_limit():
 
 
 def test_braking_guard_stops_a_robot_heading_for_the_wall():
+    # With k_v = 0.5 the velocity loop asks for |u| <= 0.5 (|v - v_ref| < 0.9) and
+    # would coast into the wall; only the guard can command the full -u_max.
     dyn = DoubleIntegrator(2, 1.0)
-    x0 = np.array([0.95, 0.5, 0.3, 0.0])  # stopping distance 0.045 < 0.05 to the wall
-    states, controls = run(dyn, 0, 60, x0=x0, max_speed=0.5)
+    x0 = np.array([0.9, 0.5, 0.4, 0.0])  # stopping distance 0.08 < 0.1 to the wall
+    states, controls = run(dyn, 0, 80, x0=x0, max_speed=0.5, velocity_gain=0.5)
     assert states[:, 0].max() <= 1.0 + 1e-12
-    assert controls[0, 0] == -1.0
+    assert states[:, 0].max() > 0.97
+    assert np.any(controls[:, 0] == -1.0)
 
 
 def test_three_dimensional_walk_stays_inside():

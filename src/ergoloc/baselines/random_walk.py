@@ -15,11 +15,13 @@ sensing point is within ``margin`` of a wall and ``z_i`` points outward,
   margin``, so the robot never leaves the box).
 - Double integrator: ``u = sat(k_v (v_ref - v))`` (velocity tracking with gain
   ``k_v``, actuator saturation ``|u_i| <= u_max[i]``), followed by a braking
-  guard per axis: if after this step the robot could no longer stop before
-  the wall at full deceleration (distance < ``v^2 / (2 u_max)``), it brakes at
-  ``u_max`` now instead.  The stopping point is invariant under full braking
-  of the exact discretisation, so a robot that starts at rest inside the box
-  never leaves it.
+  guard per axis: if under this ``u`` the position during the step, or the
+  point where the robot would stop braking at ``u_max`` from the end of the
+  step, lies beyond a wall, the robot brakes at ``u_max`` now instead.  Full
+  braking keeps the stopping point fixed (the discretisation is exact), so a
+  robot that starts inside the box able to stop before the walls (e.g. at
+  rest) never leaves it.  Default ``v_max``: half the smallest box side per
+  second.
 
 Recommended import::
 
