@@ -10,7 +10,9 @@ mutual_information` over the particle belief in stage 2 or
 and track the best point (first one on ties) with the discrete LQR
 (:class:`~ergoloc.baselines.lqr.LQRTracker`, default
 ``Q = diag(1, 1, 0.1, 0.1)``, ``R = 0.01 I``) on the double integrator, or a
-speed-limited P controller on the single integrator.
+speed-limited P controller on the single integrator.  Each candidate is
+scored at its end point (the reading expected there), not integrated along
+the path to it.
 
 Replanning rule (checked at each :meth:`EERController.control` call, in this
 order):
