@@ -1,0 +1,160 @@
+"""Input validation shared by the plotting functions.
+
+Every check converts its input to a float array, verifies shape and values,
+and raises ``ValueError`` with a one-line message that starts with the
+argument name, e.g. ``"trajectory: must have shape (T, 2), got (5,)"``.
+Nothing is clipped or reshaped silently.
+
+Recommended import::
+
+    from ergoloc.viz import _checks as check
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+
+def as_float(name: str, value: Any) -> np.ndarray:
+    """Convert ``value`` to a float array, naming ``name`` if that fails."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a numeric array, got {type(value).__name__}") from None
+
+
+def finite(name: str, arr: np.ndarray) -> np.ndarray:
+    """Return ``arr`` after checking that every entry is finite."""
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: must be finite (no NaN or inf)")
+    return arr
+
+
+def scalar(name: str, value: Any, *, positive: bool = False) -> float:
+    """A finite float, optionally required to be > 0."""
+    arr = as_float(name, value)
+    if arr.ndim != 0 or not np.isfinite(arr):
+        raise ValueError(f"{name}: must be a finite number, got {value!r}")
+    if positive and arr <= 0:
+        raise ValueError(f"{name}: must be > 0, got {float(arr)}")
+    return float(arr)
+
+
+def integer(name: str, value: Any, low: int, high: int) -> int:
+    """An int in ``[low, high]`` (bools rejected)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise ValueError(f"{name}: must be an integer in [{low}, {high}], got {value!r}")
+    if not low <= int(value) <= high:
+        raise ValueError(f"{name}: must be an integer in [{low}, {high}], got {int(value)}")
+    return int(value)
+
+
+def box(lower: Any, upper: Any, dim: int, names: tuple[str, str] = ("lower", "upper")
+        ) -> tuple[np.ndarray, np.ndarray]:
+    """Box bounds of shape ``(dim,)`` each, finite, with ``lower < upper``."""
+    lo = finite(names[0], as_float(names[0], lower))
+    hi = finite(names[1], as_float(names[1], upper))
+    for name, arr in zip(names, (lo, hi), strict=True):
+        if arr.shape != (dim,):
+            raise ValueError(f"{name}: must have shape ({dim},), got {arr.shape}")
+    if np.any(lo >= hi):
+        raise ValueError(f"{names[1]}: must be > {names[0]} on every axis, got "
+                         f"{names[0]}={lo.tolist()} {names[1]}={hi.tolist()}")
+    return lo, hi
+
+
+def points(name: str, value: Any, dim: int, label: str = "N") -> np.ndarray:
+    """Finite points of shape ``(N, dim)``; ``N = 0`` is allowed."""
+    arr = as_float(name, value)
+    if arr.ndim != 2 or arr.shape[1] != dim:
+        raise ValueError(f"{name}: must have shape ({label}, {dim}), got {arr.shape}")
+    return finite(name, arr)
+
+
+def grid(name: str, value: Any, ndim: int, labels: str) -> np.ndarray:
+    """A finite, non-negative gridded array with ``ndim`` axes of length >= 1.
+
+    ``labels`` names the axes for the message, e.g. ``"ny, nx"``.
+    """
+    arr = as_float(name, value)
+    if arr.ndim != ndim or min(arr.shape) < 1:
+        raise ValueError(f"{name}: must have shape ({labels}) with every size >= 1, "
+                         f"got {arr.shape}")
+    finite(name, arr)
+    if np.any(arr < 0):
+        raise ValueError(f"{name}: must be >= 0 everywhere, got min {float(arr.min())}")
+    return arr
+
+
+def series(name: str, value: Any, n: int | None = None, label: str = "T") -> np.ndarray:
+    """A finite 1-D array, of length ``n`` if given."""
+    arr = as_float(name, value)
+    if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
+        size = label if n is None else f"{label},) = ({n}"
+        raise ValueError(f"{name}: must have shape ({size},), got {arr.shape}")
+    return finite(name, arr)
+
+
+def times(name: str, value: Any, n: int | None = None, label: str = "T") -> np.ndarray:
+    """Finite, non-decreasing times of shape ``(n,)`` (any length if ``n`` is None)."""
+    arr = series(name, value, n, label)
+    if np.any(np.diff(arr) < 0):
+        raise ValueError(f"{name}: must be non-decreasing")
+    return arr
+
+
+def outline_list(name: str, value: Any) -> list[np.ndarray]:
+    """A sequence of closed outlines, each of shape ``(n, 2)`` with ``n >= 3``."""
+    if isinstance(value, np.ndarray) or not isinstance(value, Sequence):
+        raise ValueError(f"{name}: must be a list of (n, 2) arrays, got {type(value).__name__}")
+    out = []
+    for i, item in enumerate(value):
+        arr = as_float(f"{name}[{i}]", item)
+        if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 3:
+            raise ValueError(f"{name}[{i}]: must have shape (n, 2) with n >= 3, got {arr.shape}")
+        out.append(finite(f"{name}[{i}]", arr))
+    return out
+
+
+def belief(name: str, value: Any) -> list[list[np.ndarray]]:
+    """Belief samples: one list of transformed outlines per sampled particle."""
+    if isinstance(value, np.ndarray) or not isinstance(value, Sequence):
+        raise ValueError(f"{name}: must be a list (one entry per particle) of lists of (n, 2) "
+                         f"arrays, got {type(value).__name__}")
+    return [outline_list(f"{name}[{p}]", particle) for p, particle in enumerate(value)]
+
+
+def alphas(name: str, value: Any, n_particles: int) -> np.ndarray:
+    """Per-particle opacities of shape ``(n_particles,)`` in ``[0, 1]``.
+
+    ``None`` gives ``clip(2 / P, 0.04, 0.5)`` for every particle, so that a
+    consensus of many samples reads as an opaque shape.
+    """
+    if value is None:
+        return np.full(n_particles, np.clip(2.0 / max(n_particles, 1), 0.04, 0.5))
+    arr = finite(name, as_float(name, value))
+    if arr.ndim == 0:
+        arr = np.full(n_particles, float(arr))
+    if arr.shape != (n_particles,):
+        raise ValueError(f"{name}: must be a number or have shape (P,) = ({n_particles},), "
+                         f"got {arr.shape}")
+    if np.any((arr < 0) | (arr > 1)):
+        raise ValueError(f"{name}: must lie in [0, 1]")
+    return arr
+
+
+def record(name: str, value: Any, required: set[str], optional: set[str]) -> Mapping[str, Any]:
+    """A mapping with exactly the ``required`` keys and any of the ``optional`` ones."""
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{name}: must be a dict, got {type(value).__name__}")
+    missing = sorted(required - set(value))
+    if missing:
+        raise ValueError(f"{name}: missing key {missing[0]!r}")
+    unknown = sorted(set(value) - required - optional)
+    if unknown:
+        raise ValueError(f"{name}: unknown key {unknown[0]!r}; allowed keys are "
+                         f"{sorted(required | optional)}")
+    return value

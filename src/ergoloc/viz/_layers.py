@@ -1,0 +1,192 @@
+"""Drawing primitives and the shared style of every figure.
+
+Gridded fields follow the image convention of :mod:`ergoloc.grids`: axis 0
+runs along y and the last axis along x, so a field is drawn with
+``imshow(origin="lower", extent=(x0, x1, y0, y1))``.  Figures are plain
+:class:`matplotlib.figure.Figure` objects on an Agg canvas; no pyplot state is
+touched.
+
+Colours follow the paper: objects outlined in purple over a dark contact
+likelihood with the exploration trajectory in red (Fig. 3); during
+localization the belief is drawn as transparent green shapes, the ground
+truth in black and the trajectory in blue (Fig. 5).
+
+Recommended import::
+
+    from ergoloc.viz import _layers as layers
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import PolyCollection
+from matplotlib.colors import Colormap, ListedColormap, to_rgba
+from matplotlib.figure import Figure
+from matplotlib.image import AxesImage
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch, Rectangle
+
+LIKELIHOOD_CMAP = "Greys"
+# The light 70 % of YlOrBr, so black and green stay readable on the densest regions.
+EID_CMAP = ListedColormap(colormaps["YlOrBr"](np.linspace(0.0, 0.7, 256)), name="eid")
+OBJECT_COLOR = "#8e44ad"
+TRUTH_COLOR = "black"
+EXPLORE_COLOR = "#d62728"
+LOCALIZE_COLOR = "#1f4fd1"
+CONTACT_COLOR = "#ff8c00"
+BELIEF_COLOR = "#2ca02c"
+PROGRESS_COLOR = "0.35"
+LIKELIHOOD_LABEL = "p(y = 1 | s)"
+EID_LABEL = "EID (scaled to max 1)"
+
+
+def new_figure(figsize: tuple[float, float], dpi: float) -> Figure:
+    """A constrained-layout figure attached to its own Agg canvas."""
+    fig = Figure(figsize=figsize, dpi=dpi, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+class FrameRecorder:
+    """Fast rendering of animation frames in which only the data of one axes change.
+
+    On construction the figure is drawn in full (fixing the constrained layout,
+    which is then frozen) and again without the changing artists: everything
+    inside ``ax`` (images, collections, lines, patches, spines), its title and
+    ``extra`` figure-level artists.  That background is kept; :meth:`grab`
+    restores it and draws only the changing artists in z-order, which avoids
+    re-rendering ticks, labels and colour bars for every frame.
+    """
+
+    def __init__(self, fig: Figure, ax: Axes, extra: Sequence = ()):
+        self._fig = fig
+        fig.canvas.draw()
+        fig.set_layout_engine("none")
+        changing = [*ax.images, *ax.collections, *ax.lines, *ax.patches,
+                    *ax.spines.values(), ax.title, *extra]
+        self._changing = sorted(changing, key=lambda artist: artist.get_zorder())
+        for artist in self._changing:
+            artist.set_animated(True)
+        fig.canvas.draw()
+        self._background = fig.canvas.copy_from_bbox(fig.bbox)
+
+    def grab(self) -> np.ndarray:
+        """The current frame as ``(H, W, 3) uint8``."""
+        canvas = self._fig.canvas
+        canvas.restore_region(self._background)
+        for artist in self._changing:
+            self._fig.draw_artist(artist)
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def box_axes(ax: Axes, lower: np.ndarray, upper: np.ndarray) -> None:
+    """Limit ``ax`` to the box, equal aspect, labelled x and y."""
+    ax.set_xlim(lower[0], upper[0])
+    ax.set_ylim(lower[1], upper[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+
+
+def resolve_vmax(vmax: float | None, grids: Sequence[np.ndarray]) -> float:
+    """Upper colour limit: ``vmax`` if given, else the largest value (1 if all are 0)."""
+    if vmax is not None:
+        return vmax
+    top = max((float(g.max()) for g in grids), default=0.0)
+    return top if top > 0 else 1.0
+
+
+def scaled_to_max(values: np.ndarray) -> np.ndarray:
+    """``values / max(values)``, or zeros if the maximum is 0."""
+    top = float(values.max())
+    return values / top if top > 0 else np.zeros_like(values)
+
+
+def draw_field(ax: Axes, values: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+               cmap: str | Colormap, vmax: float) -> AxesImage:
+    """Image of a ``(ny, nx)`` field over the box with colour range ``[0, vmax]``."""
+    return ax.imshow(values, origin="lower", extent=(lower[0], upper[0], lower[1], upper[1]),
+                     cmap=cmap, vmin=0.0, vmax=vmax, interpolation="nearest", aspect="equal")
+
+
+def draw_outlines(ax: Axes, outlines: Sequence[np.ndarray], color: str,
+                  linewidth: float = 1.6) -> PolyCollection:
+    """Closed, unfilled outlines."""
+    coll = PolyCollection(list(outlines), closed=True, facecolors="none", edgecolors=color,
+                          linewidths=linewidth, zorder=3)
+    ax.add_collection(coll, autolim=False)
+    return coll
+
+
+def belief_style(belief: Sequence[Sequence[np.ndarray]], alpha: np.ndarray, color: str
+                 ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """Polygons, face and edge RGBA colours for belief samples.
+
+    Particle ``p`` contributes its outlines with face opacity ``alpha[p]``;
+    the edges are drawn at twice that opacity (capped at 1).
+    """
+    polys = [poly for particle in belief for poly in particle]
+    per_poly = np.repeat(alpha, [len(particle) for particle in belief])
+    face = np.tile(np.asarray(to_rgba(color)), (per_poly.size, 1))
+    edge = face.copy()
+    face[:, 3] = per_poly
+    edge[:, 3] = np.minimum(1.0, 2.0 * per_poly)
+    return polys, face, edge
+
+
+def draw_belief(ax: Axes, belief: Sequence[Sequence[np.ndarray]], alpha: np.ndarray,
+                color: str) -> PolyCollection:
+    """Transparent filled shapes, one set of outlines per sampled particle."""
+    polys, face, edge = belief_style(belief, alpha, color)
+    coll = PolyCollection(polys, closed=True, facecolors=face, edgecolors=edge,
+                          linewidths=0.6, zorder=2)
+    ax.add_collection(coll, autolim=False)
+    return coll
+
+
+def draw_path(ax: Axes, path: np.ndarray, color: str, linewidth: float = 1.2) -> Line2D:
+    """A trajectory ``(T, 2)`` as a line."""
+    (line,) = ax.plot(path[:, 0], path[:, 1], color=color, linewidth=linewidth, zorder=4)
+    return line
+
+
+def draw_head(ax: Axes, path: np.ndarray, color: str) -> Line2D:
+    """A dot at the last point of ``path`` (the robot now); empty if ``path`` is empty."""
+    (dot,) = ax.plot(path[-1:, 0], path[-1:, 1], "o", color=color, markersize=5,
+                     markeredgecolor="white", markeredgewidth=0.8, zorder=6)
+    return dot
+
+
+def draw_contacts(ax: Axes, contacts: np.ndarray) -> Line2D:
+    """Contact points as crosses."""
+    (marks,) = ax.plot(contacts[:, 0], contacts[:, 1], "x", color=CONTACT_COLOR, markersize=4,
+                       markeredgewidth=1.2, zorder=5)
+    return marks
+
+
+def add_progress_bar(fig: Figure) -> Rectangle:
+    """A thin bar along the bottom edge of ``fig``; set its width to the progress in [0, 1]."""
+    bar = Rectangle((0.0, 0.0), 0.0, 0.012, transform=fig.transFigure, color=PROGRESS_COLOR,
+                    zorder=10)
+    fig.add_artist(bar)
+    return bar
+
+
+def line_handle(color: str, label: str, **kwargs) -> Line2D:
+    """A legend entry for a line or marker."""
+    return Line2D([], [], color=color, label=label, **kwargs)
+
+
+def outline_handle(color: str, label: str) -> Patch:
+    """A legend entry for an unfilled outline."""
+    return Patch(facecolor="none", edgecolor=color, linewidth=1.6, label=label)
+
+
+def belief_handle(color: str, label: str = "belief samples") -> Patch:
+    """A legend entry for transparent belief shapes."""
+    return Patch(facecolor=to_rgba(color, 0.35), edgecolor=color, label=label)

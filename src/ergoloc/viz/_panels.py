@@ -1,0 +1,151 @@
+"""The two kinds of panel every figure is made of, and their input records.
+
+*Model panel* (stage 1, paper Fig. 3 and Fig. 6 a-b): the contact likelihood
+``p(y = 1 | s)`` as a dark field, the objects outlined in purple, the
+exploration trajectory in red and the contact points.
+
+*Localization panel* (stage 2, paper Fig. 5 and Fig. 6 c-d): the expected
+information density (EID, paper Eq. 5) in the background scaled to maximum 1,
+the belief ``p(theta)`` as transparent transformed objects (one set of
+outlines per sampled particle), the true objects in black and the trajectory
+in blue.
+
+Recommended import::
+
+    from ergoloc.viz import _panels as panels
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.collections import PolyCollection
+from matplotlib.image import AxesImage
+from matplotlib.lines import Line2D
+
+from ergoloc.viz import _checks as check
+from ergoloc.viz import _layers as layers
+
+SNAPSHOT_REQUIRED = {"t", "belief_outlines"}
+SNAPSHOT_OPTIONAL = {"eid", "belief_alpha"}
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """A validated localization state at time ``t``.
+
+    Attributes
+    ----------
+    t : float
+        Time in seconds.
+    eid : ndarray, shape (ny, nx), or None
+        Expected information density on the search box (image convention).
+    belief : list of list of ndarray, each (n, 2)
+        Outlines of the objects transformed by each sampled particle.
+    alpha : ndarray, shape (P,)
+        Opacity of each particle's shapes.
+    """
+
+    t: float
+    eid: np.ndarray | None
+    belief: list[list[np.ndarray]]
+    alpha: np.ndarray
+
+
+@dataclass(frozen=True)
+class LocalizationArtists:
+    """Artists of a localization panel that an animation updates."""
+
+    image: AxesImage
+    belief: PolyCollection
+    path: Line2D
+    head: Line2D
+
+
+def check_snapshot(name: str, value: Any) -> Snapshot:
+    """Validate a snapshot dict with keys ``t``, ``belief_outlines`` and optional
+    ``eid`` (``(ny, nx)`` or None) and ``belief_alpha`` (number or ``(P,)``)."""
+    rec = check.record(name, value, SNAPSHOT_REQUIRED, SNAPSHOT_OPTIONAL)
+    t = check.scalar(f"{name}['t']", rec["t"])
+    eid = rec.get("eid")
+    if eid is not None:
+        eid = check.grid(f"{name}['eid']", eid, 2, "ny, nx")
+    belief = check.belief(f"{name}['belief_outlines']", rec["belief_outlines"])
+    alpha = check.alphas(f"{name}['belief_alpha']", rec.get("belief_alpha"), len(belief))
+    return Snapshot(t=t, eid=eid, belief=belief, alpha=alpha)
+
+
+def check_snapshots(name: str, value: Any, max_count: int | None = None) -> list[Snapshot]:
+    """A non-empty list of snapshots with non-decreasing times and one EID grid shape."""
+    if isinstance(value, np.ndarray | str) or not isinstance(value, Sequence) or not value:
+        raise ValueError(f"{name}: must be a non-empty list of dicts")
+    if max_count is not None and len(value) > max_count:
+        raise ValueError(f"{name}: at most {max_count} allowed, got {len(value)}; "
+                         f"subsample before calling")
+    snaps = [check_snapshot(f"{name}[{i}]", v) for i, v in enumerate(value)]
+    if any(b.t < a.t for a, b in zip(snaps, snaps[1:], strict=False)):
+        raise ValueError(f"{name}: times 't' must be non-decreasing")
+    shapes = {s.eid.shape for s in snaps if s.eid is not None}
+    if len(shapes) > 1:
+        raise ValueError(f"{name}: every 'eid' must have the same shape, got {sorted(shapes)}")
+    return snaps
+
+
+def until(path: np.ndarray, path_t: np.ndarray, t: float) -> np.ndarray:
+    """The points of ``path`` recorded at times ``<= t``."""
+    return path[path_t <= t]
+
+
+def draw_model(ax: Axes, lower: np.ndarray, upper: np.ndarray, likelihood: np.ndarray,
+               vmax: float, outlines: Sequence[np.ndarray], path: np.ndarray,
+               contacts: np.ndarray | None) -> tuple[AxesImage, Line2D, Line2D]:
+    """Draw a model panel; returns the likelihood image, the path line and its head dot."""
+    layers.box_axes(ax, lower, upper)
+    image = layers.draw_field(ax, likelihood, lower, upper, layers.LIKELIHOOD_CMAP, vmax)
+    layers.draw_outlines(ax, outlines, layers.OBJECT_COLOR)
+    line = layers.draw_path(ax, path, layers.EXPLORE_COLOR)
+    head = layers.draw_head(ax, path, layers.EXPLORE_COLOR)
+    if contacts is not None:
+        layers.draw_contacts(ax, contacts)
+    return image, line, head
+
+
+def model_handles(with_contacts: bool, trajectory_label: str = "trajectory") -> list:
+    """Legend entries of a model panel."""
+    handles = [layers.outline_handle(layers.OBJECT_COLOR, "objects"),
+               layers.line_handle(layers.EXPLORE_COLOR, trajectory_label)]
+    if with_contacts:
+        handles.append(layers.line_handle(layers.CONTACT_COLOR, "contacts", marker="x",
+                                          linestyle="none"))
+    return handles
+
+
+def draw_localization(ax: Axes, lower: np.ndarray, upper: np.ndarray, eid: np.ndarray | None,
+                      belief: Sequence[Sequence[np.ndarray]], alpha: np.ndarray,
+                      truth: Sequence[np.ndarray], path: np.ndarray, belief_color: str
+                      ) -> LocalizationArtists:
+    """Draw a localization panel.
+
+    The EID image always exists (hidden when ``eid`` is None) so that an
+    animation can show it in later frames.
+    """
+    layers.box_axes(ax, lower, upper)
+    shown = np.zeros((1, 1)) if eid is None else layers.scaled_to_max(eid)
+    image = layers.draw_field(ax, shown, lower, upper, layers.EID_CMAP, 1.0)
+    image.set_visible(eid is not None)
+    coll = layers.draw_belief(ax, belief, alpha, belief_color)
+    layers.draw_outlines(ax, truth, layers.TRUTH_COLOR)
+    line = layers.draw_path(ax, path, layers.LOCALIZE_COLOR)
+    head = layers.draw_head(ax, path, layers.LOCALIZE_COLOR)
+    return LocalizationArtists(image=image, belief=coll, path=line, head=head)
+
+
+def localization_handles(belief_color: str, trajectory_label: str = "trajectory") -> list:
+    """Legend entries of a localization panel."""
+    return [layers.belief_handle(belief_color),
+            layers.outline_handle(layers.TRUTH_COLOR, "ground truth"),
+            layers.line_handle(layers.LOCALIZE_COLOR, trajectory_label)]

@@ -1,0 +1,228 @@
+"""GIF animations of model construction (stage 1) and localization (stage 2).
+
+* :func:`animate_model_building` -- the contact likelihood being learned
+  while the robot explores (paper Fig. 3 / Fig. 4b over time, Algorithm 2):
+  frame ``i`` shows the likelihood grid at time ``t_i`` and the trajectory
+  recorded up to ``t_i``.  A 3-D model is shown by its middle z-layer with
+  the x-y projection of the trajectory.
+* :func:`animate_localization` -- the belief ``p(theta)`` contracting onto
+  the true pose while the robot explores the expected information density
+  (paper Fig. 5 over time, Algorithm 3).
+
+The figure is built once with the first frame's content and its layout is
+frozen, so nothing jitters; each later frame redraws only the artists inside
+the axes over a saved background (see ``FrameRecorder``).  A
+thin progress bar along the bottom edge makes every frame distinct, so the
+GIF has exactly one frame per input frame.  Keep animations light: at most
+``max_frames`` (default 60) frames at a low resolution (default 72 dpi).
+
+Recommended import::
+
+    from ergoloc.viz import animate_localization, animate_model_building
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ergoloc.grids import cell_centres
+from ergoloc.viz import _checks as check
+from ergoloc.viz import _layers as layers
+from ergoloc.viz import _panels as panels
+from ergoloc.viz._io import GIF_SUFFIXES, output_path, save_gif
+
+MAX_FRAMES = 60
+
+
+def _check_gif_options(fps: float, dpi: float, max_frames: int) -> tuple[float, float, int]:
+    return (check.scalar("fps", fps, positive=True), check.scalar("dpi", dpi, positive=True),
+            check.integer("max_frames", max_frames, 1, 10_000))
+
+
+def _model_frames(value: Any, dim: int, max_frames: int) -> list[tuple[float, np.ndarray]]:
+    """Validate ``[(t, grid), ...]``: non-decreasing times, one grid shape."""
+    if isinstance(value, np.ndarray | str) or not isinstance(value, Sequence) or not value:
+        raise ValueError("frames: must be a non-empty list of (t, likelihood grid) pairs")
+    if len(value) > max_frames:
+        raise ValueError(f"frames: at most {max_frames} allowed, got {len(value)}; "
+                         f"subsample before calling")
+    labels = "ny, nx" if dim == 2 else "nz, ny, nx"
+    out = []
+    for i, item in enumerate(value):
+        if isinstance(item, np.ndarray | str) or not isinstance(item, Sequence) or len(item) != 2:
+            raise ValueError(f"frames[{i}]: must be a pair (t, likelihood grid)")
+        out.append((check.scalar(f"frames[{i}][0]", item[0]),
+                    check.grid(f"frames[{i}][1]", item[1], dim, labels)))
+    if any(b[0] < a[0] for a, b in zip(out, out[1:], strict=False)):
+        raise ValueError("frames: times must be non-decreasing")
+    if len({g.shape for _, g in out}) > 1:
+        raise ValueError("frames: every likelihood grid must have the same shape")
+    return out
+
+
+def _model_title(t: float, suffix: str) -> str:
+    return f"model construction, t = {t:.2f} s{suffix}"
+
+
+def _localization_title(t: float) -> str:
+    return f"localization, t = {t:.2f} s"
+
+
+def animate_model_building(path: str | os.PathLike, frames: Sequence[tuple[float, ArrayLike]],
+                           lower: ArrayLike, upper: ArrayLike, outlines: Sequence[ArrayLike],
+                           trajectory: ArrayLike, traj_t: ArrayLike, *, fps: float = 8,
+                           vmax: float | None = None, dpi: float = 72,
+                           max_frames: int = MAX_FRAMES) -> Path:
+    """GIF of the contact likelihood being built during exploration.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output ``.gif`` file.
+    frames : list of (float, array_like)
+        ``(t, likelihood)`` pairs in non-decreasing time, at most
+        ``max_frames``; every likelihood has the same shape ``(ny, nx)`` for a
+        2-D box or ``(nz, ny, nx)`` for a 3-D box (image convention, >= 0).
+    lower, upper : array_like, shape (2,) or (3,)
+        Box bounds; their length selects 2-D or 3-D.
+    outlines : list of array_like, each (n, 2)
+        Object outlines in x-y (for 3-D, cross-sections at the middle layer).
+    trajectory : array_like, shape (T, v)
+        Visited sensing points; frame ``i`` shows those with ``traj_t <= t_i``.
+    traj_t : array_like, shape (T,)
+        Non-decreasing times of ``trajectory`` in seconds.
+    fps : float
+        Frames per second (> 0); GIF rounds durations to 10 ms.
+    vmax : float, optional
+        Upper colour limit (> 0); default the largest value over all frames.
+    dpi : float
+        Resolution in dots per inch (> 0); the figure is 4.6 x 4.2 inches.
+    max_frames : int
+        Largest number of frames accepted.
+
+    Returns
+    -------
+    pathlib.Path
+        The written file.
+    """
+    out = output_path(path, GIF_SUFFIXES)
+    fps, dpi, max_frames = _check_gif_options(fps, dpi, max_frames)
+    dim = check.as_float("lower", lower).size
+    if dim not in (2, 3):
+        raise ValueError(f"lower: must have shape (2,) or (3,), got {np.shape(lower)}")
+    lo, hi = check.box(lower, upper, dim)
+    seq = _model_frames(frames, dim, max_frames)
+    outs = check.outline_list("outlines", outlines)
+    traj = check.points("trajectory", trajectory, dim, "T")
+    traj_t = check.times("traj_t", traj_t, traj.shape[0])
+    top = layers.resolve_vmax(None if vmax is None else check.scalar("vmax", vmax, positive=True),
+                              [g for _, g in seq])
+    if dim == 3:
+        layer = seq[0][1].shape[0] // 2
+        z_mid = cell_centres(lo[2], hi[2], seq[0][1].shape[0])[layer]
+        seq = [(t, g[layer]) for t, g in seq]
+        suffix = f", layer z = {z_mid:.2f}"
+    else:
+        suffix = ""
+    flat = traj[:, :2]
+
+    fig = layers.new_figure((4.6, 4.2), dpi)
+    ax = fig.add_subplot()
+    t0, grid0 = seq[0]
+    image, line, head = panels.draw_model(ax, lo, hi, grid0, top, outs,
+                                          panels.until(flat, traj_t, t0), None)
+    fig.colorbar(image, ax=ax, label=layers.LIKELIHOOD_LABEL, shrink=0.8)
+    title = ax.set_title(_model_title(t0, suffix))
+    bar = layers.add_progress_bar(fig)
+    recorder = layers.FrameRecorder(fig, ax, [bar])
+    rgb = []
+    for i, (t, grid) in enumerate(seq):
+        shown = panels.until(flat, traj_t, t)
+        image.set_data(grid)
+        line.set_data(shown[:, 0], shown[:, 1])
+        head.set_data(shown[-1:, 0], shown[-1:, 1])
+        title.set_text(_model_title(t, suffix))
+        bar.set_width((i + 1) / len(seq))
+        rgb.append(recorder.grab())
+    fig.clear()
+    return save_gif(rgb, out, fps)
+
+
+def animate_localization(path: str | os.PathLike, frames: Sequence[dict[str, Any]],
+                         search_lower: ArrayLike, search_upper: ArrayLike,
+                         true_outlines: Sequence[ArrayLike], trajectory: ArrayLike,
+                         traj_t: ArrayLike, *, belief_color: str = layers.BELIEF_COLOR,
+                         fps: float = 8, dpi: float = 72, max_frames: int = MAX_FRAMES) -> Path:
+    """GIF of the belief during localization.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output ``.gif`` file.
+    frames : list of dict
+        Snapshots as in :func:`ergoloc.viz.plot_localization_snapshots`
+        (keys ``t``, ``belief_outlines`` and optional ``eid``,
+        ``belief_alpha``), non-decreasing in ``t``, at most ``max_frames``.
+    search_lower, search_upper : array_like, shape (2,)
+        Bounds of the search box W.
+    true_outlines : list of array_like, each (n, 2)
+        Ground-truth object outlines in W.
+    trajectory : array_like, shape (T, 2)
+        Robot positions; frame ``i`` shows those with ``traj_t <= t_i``.
+    traj_t : array_like, shape (T,)
+        Non-decreasing times of ``trajectory`` in seconds.
+    belief_color : str
+        Matplotlib colour of the belief shapes.
+    fps : float
+        Frames per second (> 0); GIF rounds durations to 10 ms.
+    dpi : float
+        Resolution in dots per inch (> 0); the figure is 4.6 x 4.2 inches.
+    max_frames : int
+        Largest number of frames accepted.
+
+    Returns
+    -------
+    pathlib.Path
+        The written file.
+    """
+    out = output_path(path, GIF_SUFFIXES)
+    fps, dpi, max_frames = _check_gif_options(fps, dpi, max_frames)
+    snaps = panels.check_snapshots("frames", frames, max_frames)
+    lo, hi = check.box(search_lower, search_upper, 2, ("search_lower", "search_upper"))
+    truth = check.outline_list("true_outlines", true_outlines)
+    traj = check.points("trajectory", trajectory, 2, "T")
+    traj_t = check.times("traj_t", traj_t, traj.shape[0])
+
+    fig = layers.new_figure((4.6, 4.2), dpi)
+    ax = fig.add_subplot()
+    first = snaps[0]
+    art = panels.draw_localization(ax, lo, hi, first.eid, first.belief, first.alpha, truth,
+                                   panels.until(traj, traj_t, first.t), belief_color)
+    if any(s.eid is not None for s in snaps):
+        fig.colorbar(art.image, ax=ax, label=layers.EID_LABEL, shrink=0.8)
+    title = ax.set_title(_localization_title(first.t))
+    bar = layers.add_progress_bar(fig)
+    recorder = layers.FrameRecorder(fig, ax, [bar])
+    rgb = []
+    for i, snap in enumerate(snaps):
+        shown = panels.until(traj, traj_t, snap.t)
+        if snap.eid is not None:
+            art.image.set_data(layers.scaled_to_max(snap.eid))
+        art.image.set_visible(snap.eid is not None)
+        polys, face, edge = layers.belief_style(snap.belief, snap.alpha, belief_color)
+        art.belief.set_verts(polys)
+        art.belief.set_facecolor(face)
+        art.belief.set_edgecolor(edge)
+        art.path.set_data(shown[:, 0], shown[:, 1])
+        art.head.set_data(shown[-1:, 0], shown[-1:, 1])
+        title.set_text(_localization_title(snap.t))
+        bar.set_width((i + 1) / len(snaps))
+        rgb.append(recorder.grab())
+    fig.clear()
+    return save_gif(rgb, out, fps)

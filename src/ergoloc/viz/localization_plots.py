@@ -1,0 +1,180 @@
+"""Figures of active localization (stage 2, paper Sec. VI, Algorithm 3).
+
+* :func:`plot_localization_snapshots` -- paper Fig. 5: a row of panels at
+  several times, each with the expected information density (EID, Eq. 5) in
+  the background scaled to maximum 1, the belief ``p(theta)`` drawn as the
+  objects transformed by a few sampled particles (transparent green), the
+  true objects in black and the trajectory up to that time in blue.
+* :func:`plot_error_vs_time` -- the translation error ``||t_hat - t||`` and
+  the rotation error ``|wrap(phi_hat - phi)|`` of the estimate over time, on
+  two stacked axes with the success thresholds dashed.
+
+The caller transforms the outlines (``ergoloc.world.transform.apply``); these
+functions only draw arrays.  Files are written atomically; the format
+follows the suffix (``.png``, ``.pdf`` or ``.svg``).
+
+Recommended import::
+
+    from ergoloc.viz import plot_error_vs_time, plot_localization_snapshots
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from numpy.typing import ArrayLike
+
+from ergoloc.viz import _checks as check
+from ergoloc.viz import _layers as layers
+from ergoloc.viz import _panels as panels
+from ergoloc.viz._io import STATIC_SUFFIXES, output_path, save_figure
+
+MAX_COLUMNS = 5
+
+
+def plot_localization_snapshots(path: str | os.PathLike, snapshots: Sequence[dict[str, Any]],
+                                search_lower: ArrayLike, search_upper: ArrayLike,
+                                true_outlines: Sequence[ArrayLike], trajectory: ArrayLike,
+                                traj_t: ArrayLike, *, belief_color: str = layers.BELIEF_COLOR,
+                                title: str | None = None, dpi: float = 110) -> Path:
+    """Snapshots of the belief during localization (paper Fig. 5).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output file; ``.png``, ``.pdf`` or ``.svg``.
+    snapshots : list of dict
+        One panel each, in non-decreasing time, with keys
+
+        - ``"t"`` : float, time in seconds;
+        - ``"belief_outlines"`` : list (one per sampled particle) of lists of
+          ``(n, 2)`` arrays, the objects transformed by that particle;
+        - ``"eid"`` (optional) : ``(ny, nx)`` EID on the search box (image
+          convention, >= 0) or None;
+        - ``"belief_alpha"`` (optional) : opacity, a number or ``(P,)`` in
+          ``[0, 1]``; default ``clip(2 / P, 0.04, 0.5)``.
+
+        Laid out in rows of at most 5 panels.
+    search_lower, search_upper : array_like, shape (2,)
+        Bounds of the search box W.
+    true_outlines : list of array_like, each (n, 2)
+        Ground-truth object outlines in W, drawn in black.
+    trajectory : array_like, shape (T, 2)
+        Robot positions; each panel shows those with ``traj_t <= t``.
+    traj_t : array_like, shape (T,)
+        Non-decreasing times of ``trajectory`` in seconds.
+    belief_color : str
+        Matplotlib colour of the belief shapes.
+    title : str, optional
+        Figure title.
+    dpi : float
+        Resolution in dots per inch (> 0).
+
+    Returns
+    -------
+    pathlib.Path
+        The written file.
+    """
+    out = output_path(path, STATIC_SUFFIXES)
+    snaps = panels.check_snapshots("snapshots", snapshots)
+    lo, hi = check.box(search_lower, search_upper, 2, ("search_lower", "search_upper"))
+    truth = check.outline_list("true_outlines", true_outlines)
+    traj = check.points("trajectory", trajectory, 2, "T")
+    traj_t = check.times("traj_t", traj_t, traj.shape[0])
+    dpi = check.scalar("dpi", dpi, positive=True)
+
+    ncols = min(len(snaps), MAX_COLUMNS)
+    nrows = math.ceil(len(snaps) / ncols)
+    fig = layers.new_figure((2.45 * ncols + 0.9, 2.75 * nrows + 0.7), dpi)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    image = None
+    for k, ax in enumerate(axes.flat):
+        if k >= len(snaps):
+            ax.set_visible(False)
+            continue
+        snap = snaps[k]
+        shown = panels.until(traj, traj_t, snap.t)
+        art = panels.draw_localization(ax, lo, hi, snap.eid, snap.belief, snap.alpha, truth,
+                                       shown, belief_color)
+        ax.set_title(f"t = {snap.t:.2f} s", fontsize=10)
+        if snap.eid is not None:
+            image = art.image
+    if image is not None:
+        fig.colorbar(image, ax=axes, label=layers.EID_LABEL, shrink=0.85)
+    fig.legend(handles=panels.localization_handles(belief_color), loc="outside lower center",
+               ncols=3, frameon=False)
+    if title is not None:
+        fig.suptitle(title)
+    return save_figure(fig, out)
+
+
+def plot_error_vs_time(path: str | os.PathLike, t: ArrayLike, translation_error: ArrayLike,
+                       rotation_error: ArrayLike,
+                       thresholds: tuple[float | None, float | None] | None = (0.05, 0.1), *,
+                       title: str | None = None, dpi: float = 110) -> Path:
+    """Localization error over time on two stacked axes.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output file; ``.png``, ``.pdf`` or ``.svg``.
+    t : array_like, shape (T,)
+        Non-decreasing times in seconds, ``T >= 1``.
+    translation_error : array_like, shape (T,)
+        Distance between estimated and true translation, in length units, >= 0.
+    rotation_error : array_like, shape (T,)
+        Rotation error in radians (finite).
+    thresholds : (float or None, float or None) or None
+        Success thresholds (translation, rotation) drawn as dashed lines;
+        None, or a None entry, draws none.  Each given threshold must be > 0.
+    title : str, optional
+        Figure title.
+    dpi : float
+        Resolution in dots per inch (> 0).
+
+    Returns
+    -------
+    pathlib.Path
+        The written file.
+    """
+    out = output_path(path, STATIC_SUFFIXES)
+    time = check.times("t", t)
+    if time.size == 0:
+        raise ValueError("t: must have at least one entry")
+    trans = check.series("translation_error", translation_error, time.size)
+    if (trans < 0).any():
+        raise ValueError("translation_error: must be >= 0")
+    rot = check.series("rotation_error", rotation_error, time.size)
+    limits = _thresholds(thresholds)
+    dpi = check.scalar("dpi", dpi, positive=True)
+
+    fig = layers.new_figure((5.6, 4.4), dpi)
+    ax_t, ax_r = fig.subplots(2, 1, sharex=True)
+    for ax, err, limit, label in ((ax_t, trans, limits[0], "translation error"),
+                                  (ax_r, rot, limits[1], "rotation error [rad]")):
+        ax.plot(time, err, color=layers.LOCALIZE_COLOR, linewidth=1.4, label="error")
+        if limit is not None:
+            ax.axhline(limit, color="0.3", linestyle="--", linewidth=1.0,
+                       label=f"threshold {limit:g}")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    ax_r.set_xlabel("time [s]")
+    if title is not None:
+        fig.suptitle(title)
+    return save_figure(fig, out)
+
+
+def _thresholds(value: Any) -> tuple[float | None, float | None]:
+    if value is None:
+        return None, None
+    if isinstance(value, str) or not isinstance(value, Sequence) or len(value) != 2:
+        raise ValueError(f"thresholds: must be None or a pair (translation, rotation), "
+                         f"got {value!r}")
+    names = ("thresholds[0]", "thresholds[1]")
+    return tuple(None if v is None else check.scalar(n, v, positive=True)
+                 for n, v in zip(names, value, strict=True))
