@@ -1,0 +1,573 @@
+"""Scenario files: the validated TOML description of an experiment.
+
+A scenario fixes the model frame P (``[domain]``, explored in stage 1), the
+objects sigma (``[[objects]]``, paper Sec. III), the robot and its sensor,
+the stage 1 exploration (Sec. V, Algorithm 2) and, for planar scenarios, the
+stage 2 localization (Sec. VI, Algorithm 3): the true motion
+``theta = (t_x, t_y, phi)`` with ``s_W = R(phi)(s_P - c_P) + t`` (``c_P`` the
+centre of the domain), the search space W and the uniform prior over theta.
+
+Keys beyond the core contract, all optional:
+
+- ``[robot] backend`` (``"kinematic"`` | ``"mujoco"`` | ``"sphero"`` |
+  ``"ros"``, default ``"kinematic"``) and a free-form ``[robot.options]``
+  table read by the backend.
+- ``[explore] uniform_weight``: weight of the uniform density mixed with
+  the normalized likelihood in the exploration target (the exploration
+  floor), in [0, 1].  Default 0.5 in 2-D and 0.75 in 3-D: objects fill a
+  much smaller fraction of a cube than of a square, and in a prototype a
+  half-and-half mix in 3-D let the likelihood of the objects found first
+  hold the robot while other objects went unvisited.
+- ``[explore] refit_period`` (s, default 1.0): time between model refits.
+- ``[explore] grid``: model grid cells per axis (default 64 in 2-D, 24 in
+  3-D, which keeps a 3-D grid at ~14k cells) and a free-form
+  ``[explore.learner_options]`` table passed to the learner.
+- ``[localize] eid_period`` (s, default 0.5): time between recomputations
+  of the expected information density; ``eid_grid`` (default 48): its
+  cells per axis over W.
+- ``description`` (default ``""``) and ``angle`` of ellipses and
+  rectangles (default 0).
+
+Every problem in a file -- TOML syntax, a missing or unknown key, a wrong
+type, length or value, an object outside the domain, a start inside an
+object, a ``theta`` that moves an object out of W -- raises
+:class:`ScenarioError` with one line naming the file, the field path and the
+problem, e.g. ``scenarios/x.toml: objects[1].radius: must be > 0, got -0.1``.
+
+Recommended import::
+
+    from ergoloc.experiments.scenario import Scenario, ScenarioError, load_scenario
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+
+from ergoloc.dynamics import ControlAffine, make_dynamics
+from ergoloc.world.environment import Environment, MovedEnvironment
+from ergoloc.world.kinematic import KinematicRobot
+from ergoloc.world.sensor import ContactSensor
+from ergoloc.world.shapes import (
+    SHAPES,
+    Box,
+    Circle,
+    Ellipse,
+    Ellipsoid,
+    Polygon,
+    Rectangle,
+    Shape,
+    Sphere,
+    Torus,
+)
+
+DEFAULT_UNIFORM_WEIGHT = {2: 0.5, 3: 0.75}
+"""Default exploration floor ``[explore] uniform_weight`` by dimension."""
+
+DEFAULT_GRID = {2: 64, 3: 24}
+"""Default model grid cells per axis ``[explore] grid`` by dimension."""
+
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+_MESSAGE_FIELD = re.compile(r"^([A-Za-z_][A-Za-z0-9_.\[\]]*): (.*)$", re.DOTALL)
+
+
+class ScenarioError(ValueError):
+    """A scenario file is missing, unreadable or invalid (one-line message)."""
+
+
+class _Table(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+def _check_length(name: str, values: list[float], n: int) -> None:
+    if len(values) != n:
+        raise ValueError(f"{name}: must have {n} numbers, got {len(values)}")
+
+
+def _check_box(lower_name: str, upper_name: str, lower: list[float], upper: list[float],
+               n: int) -> None:
+    _check_length(lower_name, lower, n)
+    _check_length(upper_name, upper, n)
+    if any(lo >= hi for lo, hi in zip(lower, upper, strict=True)):
+        raise ValueError(f"{upper_name}: must be > {lower_name} on every axis, got "
+                         f"{lower_name}={lower} {upper_name}={upper}")
+
+
+def _inside(point, lower, upper) -> bool:
+    p, lo, hi = (np.asarray(a, dtype=float) for a in (point, lower, upper))
+    return bool(np.all(p >= lo) and np.all(p <= hi))
+
+
+def _box_inside(inner_lo, inner_hi, lower, upper) -> bool:
+    lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    tol = 1e-9 * float(np.max(hi - lo))
+    return bool(np.all(inner_lo >= lo - tol) and np.all(inner_hi <= hi + tol))
+
+
+def _fmt(values) -> str:
+    return "[" + ", ".join(f"{float(v):.4g}" for v in values) + "]"
+
+
+# --- objects ----------------------------------------------------------------------------------
+class _ShapeSpec(_Table):
+    """An ``[[objects]]`` entry; values are checked by building the shape."""
+
+    def build(self) -> Shape:
+        """The world shape described by this entry."""
+        raise NotImplementedError
+
+    @model_validator(mode="after")
+    def _buildable(self):
+        self.build()
+        return self
+
+
+class CircleSpec(_ShapeSpec):
+    shape: Literal["circle"]
+    center: list[float]
+    radius: float
+
+    def build(self) -> Circle:
+        return Circle(self.center, self.radius)
+
+
+class EllipseSpec(_ShapeSpec):
+    shape: Literal["ellipse"]
+    center: list[float]
+    radii: list[float]
+    angle: float = 0.0
+
+    def build(self) -> Ellipse:
+        return Ellipse(self.center, self.radii, self.angle)
+
+
+class RectangleSpec(_ShapeSpec):
+    shape: Literal["rectangle"]
+    center: list[float]
+    size: list[float]
+    angle: float = 0.0
+
+    def build(self) -> Rectangle:
+        return Rectangle(self.center, self.size, self.angle)
+
+
+class PolygonSpec(_ShapeSpec):
+    shape: Literal["polygon"]
+    vertices: list[list[float]]
+
+    def build(self) -> Polygon:
+        for i, v in enumerate(self.vertices):
+            if len(v) != 2:
+                raise ValueError(f"vertices[{i}]: must have 2 numbers [x, y], got {len(v)}")
+        return Polygon(self.vertices)
+
+
+class SphereSpec(_ShapeSpec):
+    shape: Literal["sphere"]
+    center: list[float]
+    radius: float
+
+    def build(self) -> Sphere:
+        return Sphere(self.center, self.radius)
+
+
+class EllipsoidSpec(_ShapeSpec):
+    shape: Literal["ellipsoid"]
+    center: list[float]
+    radii: list[float]
+
+    def build(self) -> Ellipsoid:
+        return Ellipsoid(self.center, self.radii)
+
+
+class BoxSpec(_ShapeSpec):
+    shape: Literal["box"]
+    center: list[float]
+    size: list[float]
+
+    def build(self) -> Box:
+        return Box(self.center, self.size)
+
+
+class TorusSpec(_ShapeSpec):
+    shape: Literal["torus"]
+    center: list[float]
+    major_radius: float
+    minor_radius: float
+
+    def build(self) -> Torus:
+        return Torus(self.center, self.major_radius, self.minor_radius)
+
+
+ObjectSpec = Annotated[
+    CircleSpec | EllipseSpec | RectangleSpec | PolygonSpec | SphereSpec | EllipsoidSpec | BoxSpec
+    | TorusSpec,
+    Field(discriminator="shape"),
+]
+
+
+# --- sections ---------------------------------------------------------------------------------
+class DomainConfig(_Table):
+    """``[domain]``: the model frame P, a box in 2-D or 3-D."""
+
+    lower: list[float]
+    upper: list[float]
+
+    @model_validator(mode="after")
+    def _box(self):
+        if len(self.lower) not in (2, 3):
+            raise ValueError(f"lower: must have 2 or 3 numbers, got {len(self.lower)}")
+        _check_box("lower", "upper", self.lower, self.upper, len(self.lower))
+        return self
+
+    @property
+    def dim(self) -> int:
+        """Dimension ``v`` of the search space (2 or 3)."""
+        return len(self.lower)
+
+    @property
+    def centre(self) -> np.ndarray:
+        """Centre ``c_P`` of the domain, shape ``(v,)``."""
+        return 0.5 * (np.asarray(self.lower) + np.asarray(self.upper))
+
+
+class RobotConfig(_Table):
+    """``[robot]``: dynamics, control step, input bound, start and backend."""
+
+    dynamics: Literal["single_integrator", "double_integrator", "unicycle"]
+    dt: float = Field(gt=0)
+    u_max: float = Field(gt=0)
+    x0: list[float]
+    backend: Literal["kinematic", "mujoco", "sphero", "ros"] = "kinematic"
+    options: dict[str, Any] = Field(default_factory=dict)
+
+
+class SensorConfig(_Table):
+    """``[sensor]``: contact mode, sample rate and noise rates."""
+
+    mode: Literal["overlap", "collision"]
+    rate_hz: float
+    false_positive: float
+    false_negative: float
+
+    @model_validator(mode="after")
+    def _buildable(self):
+        self.build()
+        return self
+
+    def build(self) -> ContactSensor:
+        """The :class:`~ergoloc.world.sensor.ContactSensor` described here."""
+        return ContactSensor(self.mode, self.rate_hz, self.false_positive, self.false_negative)
+
+
+class ExploreConfig(_Table):
+    """``[explore]``: stage 1 (measurement model construction)."""
+
+    duration: float = Field(gt=0)
+    learner: Literal["svm", "gp", "kernel"]
+    uniform_weight: float | None = Field(default=None, ge=0, le=1)
+    refit_period: float = Field(default=1.0, gt=0)
+    grid: int | None = Field(default=None, ge=2)
+    learner_options: dict[str, Any] = Field(default_factory=dict)
+
+
+class LocalizeConfig(_Table):
+    """``[localize]``: stage 2 (localization of the moved environment), planar only."""
+
+    duration: float = Field(gt=0)
+    theta: list[float]
+    search_lower: list[float]
+    search_upper: list[float]
+    prior_lower: list[float]
+    prior_upper: list[float]
+    particles: int = Field(ge=1)
+    x0: list[float]
+    eid_period: float = Field(default=0.5, gt=0)
+    eid_grid: int = Field(default=48, ge=2)
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        _check_length("theta", self.theta, 3)
+        _check_box("search_lower", "search_upper", self.search_lower, self.search_upper, 2)
+        _check_box("prior_lower", "prior_upper", self.prior_lower, self.prior_upper, 3)
+        _check_length("x0", self.x0, 2)
+        lo, hi = self.prior_lower, self.prior_upper
+        tx, ty, phi = self.theta
+        # The angle is periodic: some phi + 2 pi k must fall in [lo_phi, hi_phi].
+        phi_k = phi + 2.0 * math.pi * math.ceil((lo[2] - phi) / (2.0 * math.pi) - 1e-12)
+        if not (lo[0] <= tx <= hi[0] and lo[1] <= ty <= hi[1] and phi_k <= hi[2] + 1e-12):
+            raise ValueError(f"theta: must lie inside the prior box {lo} - {hi} (the angle "
+                             f"modulo 2 pi), got {self.theta}")
+        if not _inside(self.x0, self.search_lower, self.search_upper):
+            raise ValueError(f"x0: must lie in the search space {self.search_lower} - "
+                             f"{self.search_upper}, got {self.x0}")
+        return self
+
+
+class Scenario(_Table):
+    """A validated scenario file (see the module docstring for the keys).
+
+    Build the world objects with :meth:`environment`, :meth:`contact_sensor`,
+    :meth:`moved_environment`, :meth:`dynamics` and :meth:`kinematic_robot`;
+    the sections are the typed attributes ``domain``, ``objects``, ``robot``,
+    ``sensor``, ``explore`` and ``localize`` (``None`` when absent).
+    """
+
+    name: str
+    description: str = ""
+    domain: DomainConfig
+    objects: list[ObjectSpec] = Field(min_length=1)
+    robot: RobotConfig
+    sensor: SensorConfig
+    explore: ExploreConfig
+    localize: LocalizeConfig | None = None
+
+    _source: str = PrivateAttr(default="<scenario>")
+
+    @field_validator("name")
+    @classmethod
+    def _slug(cls, value: str) -> str:
+        if not _NAME.match(value):
+            raise ValueError(f"must be non-empty and contain only letters, digits, '-', '_' and "
+                             f"'.', got {value!r}")
+        return value
+
+    @field_validator("explore")
+    @classmethod
+    def _dimension_defaults(cls, value: ExploreConfig, info: ValidationInfo) -> ExploreConfig:
+        domain = info.data.get("domain")
+        if domain is None:
+            return value
+        update = {}
+        if value.uniform_weight is None:
+            update["uniform_weight"] = DEFAULT_UNIFORM_WEIGHT[domain.dim]
+        if value.grid is None:
+            update["grid"] = DEFAULT_GRID[domain.dim]
+        return value.model_copy(update=update)
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        dim, lower, upper = self.domain.dim, self.domain.lower, self.domain.upper
+        shapes = [spec.build() for spec in self.objects]
+        for i, s in enumerate(shapes):
+            if s.dim != dim:
+                raise ValueError(f"objects[{i}].shape: {s.kind!r} is a {s.dim}-D shape but the "
+                                 f"domain is {dim}-D")
+            lo, hi = s.bounds()
+            if not _box_inside(lo, hi, lower, upper):
+                raise ValueError(f"objects[{i}]: must lie inside the domain {lower} - {upper}, "
+                                 f"its bounding box is {_fmt(lo)} - {_fmt(hi)}")
+        env = Environment(shapes, dim=dim)
+        _check_start("robot.x0", self.robot.x0, lower, upper, env, "the domain")
+        if self.robot.dynamics == "unicycle" and dim != 2:
+            raise ValueError(f"robot.dynamics: 'unicycle' is planar, the domain is {dim}-D")
+        if self.sensor.mode == "collision" and self.robot.backend == "kinematic":
+            raise ValueError("sensor.mode: 'collision' readings need a physics or hardware "
+                             "backend (robot.backend = 'mujoco', 'sphero' or 'ros'), got "
+                             "robot.backend = 'kinematic'")
+        if self.localize is not None:
+            self._check_localize(env)
+        return self
+
+    def _check_localize(self, env: Environment) -> None:
+        loc = self.localize
+        if self.domain.dim != 2:
+            raise ValueError(f"localize: needs a 2-D domain (SE(2) motions), the domain is "
+                             f"{self.domain.dim}-D")
+        moved = env.transformed(loc.theta, self.domain.centre)
+        for i, s in enumerate(moved):
+            lo, hi = s.bounds()
+            if not _box_inside(lo, hi, loc.search_lower, loc.search_upper):
+                raise ValueError(f"localize.theta: moves objects[{i}] out of the search space "
+                                 f"{loc.search_lower} - {loc.search_upper} (moved bounding box "
+                                 f"{_fmt(lo)} - {_fmt(hi)})")
+        _check_start("localize.x0", loc.x0, loc.search_lower, loc.search_upper, moved,
+                     "the search space")
+
+    # --- access -------------------------------------------------------------------------------
+    @property
+    def source(self) -> str:
+        """Where the scenario was read from (the file path as given)."""
+        return self._source
+
+    @property
+    def dim(self) -> int:
+        """Dimension of the domain (2 or 3)."""
+        return self.domain.dim
+
+    def shapes(self) -> list[Shape]:
+        """The objects as world shapes, in file order."""
+        return [spec.build() for spec in self.objects]
+
+    def environment(self) -> Environment:
+        """The objects in the model frame P."""
+        return Environment(self.shapes(), dim=self.dim)
+
+    def contact_sensor(self) -> ContactSensor:
+        """The contact sensor of ``[sensor]``."""
+        return self.sensor.build()
+
+    def moved_environment(self) -> MovedEnvironment:
+        """The environment moved by the true ``localize.theta`` (queried in W)."""
+        loc = self._require_localize()
+        return MovedEnvironment(self.environment(), loc.theta, self.domain.centre)
+
+    def dynamics(self) -> ControlAffine:
+        """The robot model of ``[robot]`` in the domain's dimension."""
+        return make_dynamics(self.robot.dynamics, self.dim, self.robot.u_max)
+
+    def kinematic_robot(self, stage: str = "explore",
+                        rng: np.random.Generator | None = None) -> KinematicRobot:
+        """A kinematic simulated robot for a stage.
+
+        Parameters
+        ----------
+        stage : {"explore", "localize"}
+            ``"explore"``: the environment in P, walls at the domain, start
+            ``robot.x0``.  ``"localize"``: the moved environment, walls at W,
+            start ``localize.x0``.
+        rng : numpy.random.Generator, optional
+            Sensor-noise generator.
+        """
+        if stage == "explore":
+            return KinematicRobot(self.dynamics(), self.environment(), self.contact_sensor(),
+                                  self.domain.lower, self.domain.upper, self.robot.x0, rng=rng)
+        if stage == "localize":
+            loc = self._require_localize()
+            return KinematicRobot(self.dynamics(), self.moved_environment(),
+                                  self.contact_sensor(), loc.search_lower, loc.search_upper,
+                                  loc.x0, rng=rng)
+        raise ValueError(f"stage: must be 'explore' or 'localize', got {stage!r}")
+
+    def _require_localize(self) -> LocalizeConfig:
+        if self.localize is None:
+            raise ScenarioError(f"{self.source}: localize: the scenario has no [localize] "
+                                "section")
+        return self.localize
+
+
+def _check_start(name: str, x0, lower, upper, env, where: str) -> None:
+    if len(x0) != len(lower):
+        raise ValueError(f"{name}: must have {len(lower)} numbers, got {len(x0)}")
+    if not _inside(x0, lower, upper):
+        raise ValueError(f"{name}: must lie in {where} {lower} - {upper}, got {x0}")
+    hit = int(env.object_index(np.asarray([x0], dtype=float))[0])
+    if hit >= 0:
+        raise ValueError(f"{name}: must not start inside objects[{hit}], got {x0}")
+
+
+# --- loading and error messages ---------------------------------------------------------------
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario TOML file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+
+    Raises
+    ------
+    ScenarioError
+        One line ``"<path>: <field>: <problem>"`` for a missing or unreadable
+        file, a TOML syntax error or any invalid content.
+    """
+    source = str(path)
+    try:
+        with Path(path).open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ScenarioError(f"{source}: file not found") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(f"{source}: TOML syntax error: {_one_line(str(err))}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f"{source}: not a UTF-8 text file") from None
+    except OSError as err:
+        raise ScenarioError(f"{source}: cannot read the file: {err.strerror}") from None
+    return scenario_from_dict(data, source)
+
+
+def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
+    """Validate an already parsed scenario table; errors name ``source``."""
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as err:
+        errors = err.errors()
+        more = len(errors) - 1
+        suffix = f" (and {more} more problem{'s' if more > 1 else ''})" if more else ""
+        raise ScenarioError(f"{source}: {_describe(errors[0])}{suffix}") from None
+    scenario._source = source
+    return scenario
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+def _format_loc(loc: tuple) -> str:
+    out = ""
+    for i, item in enumerate(loc):
+        if isinstance(item, int):
+            out += f"[{item}]"
+        elif i > 0 and isinstance(loc[i - 1], int) and item in SHAPES:
+            continue  # discriminator tag pydantic inserts after objects[i]
+        else:
+            out += f".{item}" if out else str(item)
+    return out
+
+
+def _describe(error: dict) -> str:
+    """``"<field path>: <problem>"`` for one pydantic error."""
+    path = _format_loc(tuple(error["loc"]))
+    kind = error["type"]
+    ctx = error.get("ctx") or {}
+    got = error.get("input")
+    if kind in ("union_tag_invalid", "union_tag_not_found"):
+        path += ".shape"
+        message = ("missing required key" if kind == "union_tag_not_found" else
+                   f"unknown shape {ctx.get('tag')!r}, must be one of {', '.join(SHAPES)}")
+    elif kind in ("value_error", "assertion_error"):
+        message = _one_line(str(ctx.get("error", error["msg"])))
+        match = _MESSAGE_FIELD.match(message)
+        if match:
+            path = f"{path}.{match.group(1)}" if path else match.group(1)
+            message = match.group(2)
+    else:
+        message = _simple_message(kind, ctx, got, error["msg"])
+    return f"{path}: {message}" if path else message
+
+
+def _simple_message(kind: str, ctx: dict, got, fallback: str) -> str:
+    bounds = {"greater_than": ("gt", ">"), "greater_than_equal": ("ge", ">="),
+              "less_than": ("lt", "<"), "less_than_equal": ("le", "<=")}
+    if kind in bounds:
+        key, op = bounds[kind]
+        return f"must be {op} {ctx[key]}, got {got!r}"
+    messages = {
+        "missing": "missing required key",
+        "extra_forbidden": "unknown key",
+        "float_type": f"must be a number, got {got!r}",
+        "finite_number": f"must be finite, got {got!r}",
+        "int_type": f"must be an integer, got {got!r}",
+        "string_type": f"must be a string, got {got!r}",
+        "list_type": f"must be a list, got {got!r}",
+        "dict_type": f"must be a table, got {got!r}",
+        "model_type": f"must be a table, got {got!r}",
+        "literal_error": f"must be one of {ctx.get('expected')}, got {got!r}",
+        "too_short": f"must have at least {ctx.get('min_length')} entries, got "
+                     f"{ctx.get('actual_length')}",
+    }
+    return messages.get(kind, _one_line(fallback))

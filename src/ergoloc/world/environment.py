@@ -1,0 +1,205 @@
+"""Environments: finite sets of objects, in the model frame or moved (paper Sec. III, VI).
+
+An :class:`Environment` is the union of its shapes (the set sigma of the
+paper).  ``contains`` is the union's membership, ``signed_distance`` the
+minimum of the shapes' signed distances (exact outside the union and for
+disjoint objects; inside overlapping objects it is the deepest of the
+individual penetrations), ``object_index`` the index of the first shape
+containing a point (-1 in free space) and ``occupancy`` the membership on a
+cell-centred grid in the image convention of :mod:`ergoloc.grids`.
+
+A :class:`MovedEnvironment` is a planar environment after the rigid motion
+``g(theta)`` of Sec. VI, ``s_W = R(phi)(s_P - c_P) + t``.  Queries at points
+of the search space W are answered by mapping them back to the model frame
+with ``g(theta)^{-1}`` (:func:`ergoloc.world.transform.inverse`); rigid
+motions preserve distances, so signed distances stay exact.
+
+Recommended import::
+
+    from ergoloc.world.environment import Environment, MovedEnvironment
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+
+from ergoloc.grids import grid_points
+from ergoloc.world.shapes import Shape, as_points
+from ergoloc.world.transform import apply, inverse
+
+
+class _Queries:
+    """Grid queries shared by environments; subclasses define ``dim`` and ``contains``."""
+
+    dim: int
+
+    def contains(self, points) -> np.ndarray:
+        raise NotImplementedError
+
+    def occupancy(self, lower, upper, shape) -> np.ndarray:
+        """Membership of the cell centres of a grid.
+
+        Parameters
+        ----------
+        lower, upper : array_like, shape (dim,)
+            Grid box in coordinate order.
+        shape : sequence of int, length dim
+            Array shape in the image convention ``(n_{v-1}, ..., n_0)``.
+
+        Returns
+        -------
+        ndarray of bool, shape ``shape``
+        """
+        pts = grid_points(lower, upper, shape)
+        if pts.shape[1] != self.dim:
+            raise ValueError(f"lower: must have {self.dim} coordinates for a {self.dim}-D "
+                             f"environment, got {pts.shape[1]}")
+        return self.contains(pts).reshape(tuple(int(s) for s in shape))
+
+
+class Environment(_Queries):
+    """Union of solid objects in the model frame.
+
+    Parameters
+    ----------
+    shapes : sequence of Shape
+        The objects, all of the same dimension.  May be empty only when
+        ``dim`` is given (an empty environment: no contact anywhere).
+    dim : int, optional
+        Dimension; required for an empty environment, checked otherwise.
+    """
+
+    def __init__(self, shapes: Sequence[Shape], dim: int | None = None):
+        shapes = tuple(shapes)
+        for i, s in enumerate(shapes):
+            if not isinstance(s, Shape):
+                raise ValueError(f"shapes: entry {i} must be a Shape, got {type(s).__name__}")
+        dims = {s.dim for s in shapes}
+        if len(dims) > 1:
+            raise ValueError(f"shapes: must all have the same dimension, got {sorted(dims)}")
+        if not shapes and dim is None:
+            raise ValueError("dim: must be given for an environment without shapes")
+        if dim is not None and dim not in (2, 3):
+            raise ValueError(f"dim: must be 2 or 3, got {dim!r}")
+        if dim is not None and dims and dims != {dim}:
+            raise ValueError(f"dim: the shapes are {dims.pop()}-D, got dim={dim}")
+        self.shapes = shapes
+        self.dim = int(dim) if dim is not None else dims.pop()
+
+    def __len__(self) -> int:
+        return len(self.shapes)
+
+    def __iter__(self) -> Iterator[Shape]:
+        return iter(self.shapes)
+
+    def __getitem__(self, index: int) -> Shape:
+        return self.shapes[index]
+
+    def __repr__(self) -> str:
+        return f"Environment({list(self.shapes)!r})"
+
+    def contains(self, points) -> np.ndarray:
+        """Whether points ``(N, dim)`` lie in some object, bool ``(N,)``."""
+        return self.object_index(points) >= 0
+
+    def signed_distance(self, points) -> np.ndarray:
+        """Minimum signed distance over the objects, ``(N,)`` (``+inf`` if there are none)."""
+        p = as_points(points, self.dim)
+        out = np.full(len(p), np.inf)
+        for s in self.shapes:
+            out = np.minimum(out, s.signed_distance(p))
+        return out
+
+    def object_index(self, points) -> np.ndarray:
+        """Index of the first object containing each point, -1 in free space, int ``(N,)``."""
+        p = as_points(points, self.dim)
+        out = np.full(len(p), -1, dtype=int)
+        for i in range(len(self.shapes) - 1, -1, -1):
+            out[self.shapes[i].contains(p)] = i
+        return out
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounding box ``(lo, hi)`` of all objects, each ``(dim,)``."""
+        if not self.shapes:
+            raise ValueError("shapes: an empty environment has no bounds")
+        boxes = [s.bounds() for s in self.shapes]
+        return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+
+    def outlines(self, n: int = 200) -> list[np.ndarray]:
+        """Counter-clockwise outline ``(n, 2)`` of every object (planar environments only)."""
+        if self.dim != 2:
+            raise ValueError(f"dim: outlines exist for planar environments only, got {self.dim}-D")
+        return [s.outline(n) for s in self.shapes]
+
+    def transformed(self, theta, centre) -> Environment:
+        """A new environment whose shapes are moved by ``g(theta)`` (planar only)."""
+        if self.dim != 2:
+            raise ValueError(f"dim: SE(2) motions need a planar environment, got {self.dim}-D")
+        return Environment([s.transformed(theta, centre) for s in self.shapes], dim=2)
+
+
+class MovedEnvironment(_Queries):
+    """A planar environment moved by ``g(theta)``, queried in the search space W.
+
+    Parameters
+    ----------
+    environment : Environment
+        The planar environment in the model frame P.
+    theta : array_like, shape (3,)
+        ``(t_x, t_y, phi)``: pose of the model domain's centre in W.
+    centre : array_like, shape (2,)
+        Centre ``c_P`` of the model domain.
+    """
+
+    dim = 2
+
+    def __init__(self, environment: Environment, theta, centre):
+        if environment.dim != 2:
+            raise ValueError(f"environment: must be planar for an SE(2) motion, got "
+                             f"{environment.dim}-D")
+        th = np.asarray(theta, dtype=float)
+        ctr = np.asarray(centre, dtype=float)
+        if th.shape != (3,) or not np.all(np.isfinite(th)):
+            raise ValueError(f"theta: must be 3 finite numbers (t_x, t_y, phi), got {th.tolist()}")
+        if ctr.shape != (2,) or not np.all(np.isfinite(ctr)):
+            raise ValueError(f"centre: must be 2 finite numbers, got {ctr.tolist()}")
+        self.environment = environment
+        self.theta = th
+        self.centre = ctr
+
+    def __repr__(self) -> str:
+        return (f"MovedEnvironment({self.environment!r}, theta={self.theta.tolist()}, "
+                f"centre={self.centre.tolist()})")
+
+    def __len__(self) -> int:
+        return len(self.environment)
+
+    def to_model(self, points) -> np.ndarray:
+        """Map search-space points ``(N, 2)`` to the model frame: ``g(theta)^{-1} s``."""
+        return inverse(self.theta, as_points(points, 2), self.centre)
+
+    def contains(self, points) -> np.ndarray:
+        """Membership of W points ``(N, 2)`` in the moved objects, bool ``(N,)``."""
+        return self.environment.contains(self.to_model(points))
+
+    def signed_distance(self, points) -> np.ndarray:
+        """Signed distance of W points ``(N, 2)`` to the moved objects, ``(N,)``."""
+        return self.environment.signed_distance(self.to_model(points))
+
+    def object_index(self, points) -> np.ndarray:
+        """Index of the moved object containing each W point, -1 in free space, ``(N,)``."""
+        return self.environment.object_index(self.to_model(points))
+
+    def outlines(self, n: int = 200) -> list[np.ndarray]:
+        """Outlines ``(n, 2)`` of the moved objects in W (counter-clockwise)."""
+        return [apply(self.theta, o, self.centre) for o in self.environment.outlines(n)]
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Exact bounding box ``(lo, hi)`` of the moved objects in W."""
+        return self.as_environment().bounds()
+
+    def as_environment(self) -> Environment:
+        """The equivalent environment with every shape moved into W."""
+        return self.environment.transformed(self.theta, self.centre)
