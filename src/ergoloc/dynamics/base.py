@@ -171,6 +171,21 @@ class ControlAffine:
             states[j + 1] = self.step(states[j], u, dt)
         return states
 
+    def rollout_batch(self, x0: np.ndarray, controls: np.ndarray, dt: float) -> np.ndarray:
+        """:meth:`rollout` of several control sequences from the same state.
+
+        Parameters
+        ----------
+        x0 : ndarray, shape (n,)
+        controls : ndarray, shape (B, N, m)
+        dt : float
+
+        Returns
+        -------
+        ndarray, shape (B, N + 1, n)
+        """
+        return np.stack([self.rollout(x0, u, dt) for u in controls])
+
     def costate(self, states: np.ndarray, controls: np.ndarray, dt: float,
                 forcing: np.ndarray) -> np.ndarray:
         """Discrete adjoint of a rollout (backward pass).

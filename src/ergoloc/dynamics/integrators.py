@@ -35,7 +35,7 @@ def _check_dim(dim) -> int:
 
 
 def _reverse_cumsum(a: np.ndarray) -> np.ndarray:
-    return np.cumsum(a[::-1], axis=0)[::-1]
+    return np.add.accumulate(a[::-1], axis=0)[::-1]
 
 
 class SingleIntegrator(ControlAffine):
@@ -76,10 +76,14 @@ class SingleIntegrator(ControlAffine):
         return np.eye(self.n_state)
 
     def rollout(self, x0, controls, dt):
-        states = np.empty((controls.shape[0] + 1, self.n_state))
-        states[0] = x0
-        np.cumsum(dt * controls, axis=0, out=states[1:])
-        states[1:] += x0
+        return self.rollout_batch(x0, controls[None], dt)[0]
+
+    def rollout_batch(self, x0, controls, dt):
+        states = np.empty((*controls.shape[:-2], controls.shape[-2] + 1, self.n_state))
+        states[..., 0, :] = x0
+        np.add.accumulate(controls, axis=-2, out=states[..., 1:, :])
+        states[..., 1:, :] *= dt
+        states[..., 1:, :] += x0
         return states
 
     def costate(self, states, controls, dt, forcing):
@@ -132,14 +136,22 @@ class DoubleIntegrator(ControlAffine):
         return np.eye(self.n_state) + dt * self._a
 
     def rollout(self, x0, controls, dt):
+        return self.rollout_batch(x0, controls[None], dt)[0]
+
+    def rollout_batch(self, x0, controls, dt):
+        # v_{j+1} = v_j + dt u_j and p_{j+1} = p_j + dt (v_j + v_{j+1}) / 2 (exact).
         d = self._d
-        states = np.empty((controls.shape[0] + 1, self.n_state))
-        states[0] = x0
-        vel = states[:, d:]
-        np.cumsum(dt * controls, axis=0, out=vel[1:])
-        vel[1:] += x0[d:]
-        np.cumsum(dt * vel[:-1] + (0.5 * dt * dt) * controls, axis=0, out=states[1:, :d])
-        states[1:, :d] += x0[:d]
+        states = np.empty((*controls.shape[:-2], controls.shape[-2] + 1, self.n_state))
+        states[..., 0, :] = x0
+        vel = states[..., 1:, d:]
+        np.add.accumulate(controls, axis=-2, out=vel)
+        vel *= dt
+        vel += x0[d:]
+        pos = states[..., 1:, :d]
+        np.add(states[..., :-1, d:], vel, out=pos)
+        np.add.accumulate(pos, axis=-2, out=pos)
+        pos *= 0.5 * dt
+        pos += x0[:d]
         return states
 
     def costate(self, states, controls, dt, forcing):

@@ -85,6 +85,7 @@ class CosineBasis:
         self.lambda_k = (1.0 + np.sum(self.k**2, axis=1)) ** (-(self.dim + 1) / 2.0)
         # omega[d, i] = i pi / L_d: angular frequencies of coordinate d.
         self._omega = np.pi * np.arange(self.n_coeffs)[None, :] / side[:, None]
+        self._neg_omega = -self._omega
         self._inv_hk = 1.0 / self.hk
 
     # --- evaluation -------------------------------------------------------------------------
@@ -135,6 +136,64 @@ class CosineBasis:
         grad = np.stack([_outer_rows(tables[:d] + [dcos[:, d]] + tables[d + 1:])
                          for d in range(self.dim)], axis=2)
         return values, grad * self._inv_hk[None, :, None]
+
+    def weighted_sum(self, x, weights) -> np.ndarray:
+        """``sum_p w_p F_k(x_p)`` without forming the matrix of values.
+
+        The sum over the ``N`` points is the product of the per-coordinate
+        cosine tables, so it costs one matrix product per batch entry.
+
+        Parameters
+        ----------
+        x : array_like, shape (..., N, v)
+            Points; leading axes are batch axes.
+        weights : ndarray, shape (N,)
+
+        Returns
+        -------
+        ndarray, shape (..., n)
+        """
+        pts = np.asarray(x, dtype=float)
+        if pts.ndim < 2 or pts.shape[-1] != self.dim:
+            raise ValueError(f"x: must have shape (..., N, {self.dim}), got {pts.shape}")
+        cos = np.cos((pts - self.lower)[..., None] * self._omega)
+        head = cos[..., 0, :] * weights[:, None]
+        for d in range(1, self.dim - 1):
+            head = (head[..., :, None] * cos[..., d, None, :]).reshape(
+                *head.shape[:-1], head.shape[-1] * self.n_coeffs)
+        if self.dim == 1:
+            return head.sum(axis=-2) * self._inv_hk
+        total = np.swapaxes(head, -1, -2) @ cos[..., -1, :]
+        return total.reshape(*total.shape[:-2], self.size) * self._inv_hk
+
+    def series_gradient(self, coeffs, x) -> np.ndarray:
+        """Gradient of the series ``sum_k coeffs_k F_k`` at points.
+
+        Contracts the coefficient tensor with the per-coordinate cosine tables
+        (one of them differentiated) instead of forming ``(N, n, v)`` gradients.
+
+        Parameters
+        ----------
+        coeffs : ndarray, shape (n,)
+        x : array_like, shape (N, v) or (v,)
+
+        Returns
+        -------
+        ndarray, shape (N, v)
+        """
+        ang = self._angles(self._points(x))
+        cos = np.cos(ang)
+        dcos = np.sin(ang) * self._neg_omega
+        weights = (np.asarray(coeffs, dtype=float) * self._inv_hk).reshape(self.n_coeffs, -1)
+        n_pts, k = ang.shape[0], self.n_coeffs
+        out = np.empty((n_pts, self.dim))
+        for d in range(self.dim):
+            tables = [dcos[:, a] if a == d else cos[:, a] for a in range(self.dim)]
+            acc = tables[0] @ weights
+            for table in tables[1:]:
+                acc = (acc.reshape(n_pts, k, -1) * table[:, :, None]).sum(axis=1)
+            out[:, d] = acc.reshape(n_pts)
+        return out
 
     def gradient(self, x) -> np.ndarray:
         """Spatial gradients ``dF_k/dx``, shape ``(N, n, v)``."""
@@ -227,7 +286,7 @@ class CosineBasis:
             if not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
                 raise ValueError("weights: must be finite, non-negative and not all zero")
             w = w / w.sum()
-        return w @ self.evaluate(pts)
+        return self.weighted_sum(pts, w)
 
     def default_grid_shape(self) -> tuple[int, ...]:
         """Quadrature grid used by :meth:`coefficients_from_callable`: ``10 K`` cells per axis."""

@@ -70,6 +70,5 @@ def metric_gradient(basis, ck, phik, x, weight: float, q: float = 1.0) -> np.nda
         ``2 q w sum_k Lambda_k (c_k - phi_k) dF_k/dx``.
     """
     c, p, lam = _pair(ck, phik, basis.lambda_k)
-    single = np.ndim(x) == 1
-    grad = (2.0 * q * weight * lam * (c - p)) @ basis.gradient(x)
-    return grad[0] if single else grad
+    grad = basis.series_gradient(2.0 * q * weight * lam * (c - p), x)
+    return grad[0] if np.ndim(x) == 1 else grad

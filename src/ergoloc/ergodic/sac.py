@@ -179,9 +179,26 @@ class ErgodicSAC:
                              f"{cost_scaling!r}")
         self.cost_scaling = cost_scaling
         self._stats = TrajectoryStatistics(basis, window)
-        self._edges = self.dt * np.arange(self.horizon_steps + 1)
+        # A slice when the explored coordinates are contiguous (cheaper than an index array).
+        idx = np.asarray(dynamics.explore_index)
+        contiguous = np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size))
+        self._explore = slice(int(idx[0]), int(idx[0]) + idx.size) if contiguous else idx
+        self._step_weights = np.full(self.horizon_steps, self.dt)
+        self._barrier_scale = self.barrier_weight * self.dt
+        self._fractions, self._durations = self._insertion_fractions()
         self._phik: np.ndarray | None = None
         self._clear(0.0)
+
+    def _insertion_fractions(self) -> tuple[np.ndarray, np.ndarray]:
+        """Fraction of each step covered by an action centred on step ``j`` of duration
+        ``lambda``: shape ``(N, L, N)``, and the covered durations ``(N, L)``."""
+        edges = self.dt * np.arange(self.horizon_steps + 1)
+        centre = edges[:-1, None, None] + 0.5 * self.dt
+        half = 0.5 * self._lambdas[None, :, None]
+        overlap = (np.minimum(edges[None, None, 1:], centre + half)
+                   - np.maximum(edges[None, None, :-1], centre - half))
+        frac = np.clip(overlap / self.dt, 0.0, 1.0)
+        return frac, self.dt * frac.sum(axis=2)
 
     # --- state ------------------------------------------------------------------------------
     def _clear(self, t0: float) -> None:
@@ -271,29 +288,28 @@ class ErgodicSAC:
         scale = 1.0 if self.cost_scaling == "elapsed" else 1.0 / (total * total)
         return self._stats.integral - total * phik, self.q * scale
 
-    def _cost(self, offset: np.ndarray, weight: float, fk_future: np.ndarray,
-              pos_future: np.ndarray) -> float:
-        s = offset + self.dt * fk_future.sum(axis=0)
-        cost = weight * (self.basis.lambda_k @ (s * s))
+    def _cost(self, offset: np.ndarray, weight: float, pos: np.ndarray) -> np.ndarray:
+        """Cost of future positions ``pos`` of shape ``(..., N, v)``, shape ``(...)``."""
+        s = offset + self.basis.weighted_sum(pos, self._step_weights)
+        cost = weight * ((s * s) @ self.basis.lambda_k)
         if self.barrier_weight > 0:
-            b, _ = box_barrier(pos_future, self._inner_lower, self._inner_upper)
-            cost += self.barrier_weight * self.dt * b.sum()
-        return float(cost)
+            excess = pos - np.minimum(np.maximum(pos, self._inner_lower), self._inner_upper)
+            cost += self._barrier_scale * (excess * excess).sum(axis=(-1, -2))
+        return cost
 
     def _cost_and_forcing(self, offset, weight, states) -> tuple[float, np.ndarray]:
         """Cost of ``states[1:]`` and its direct gradients ``a_j`` (shape ``(N + 1, n)``)."""
-        pos = states[1:, self.dynamics.explore_index]
-        fk, dfk = self.basis.evaluate_with_gradient(pos)
-        s = offset + self.dt * fk.sum(axis=0)
+        pos = states[1:, self._explore]
+        s = offset + self.basis.weighted_sum(pos, self._step_weights)
         ls = self.basis.lambda_k * s
         cost = weight * (ls @ s)
-        grad = (2.0 * weight * self.dt) * (ls @ dfk)
+        grad = self.basis.series_gradient((2.0 * weight * self.dt) * ls, pos)
         if self.barrier_weight > 0:
             b, db = box_barrier(pos, self._inner_lower, self._inner_upper)
-            cost += self.barrier_weight * self.dt * b.sum()
-            grad += (self.barrier_weight * self.dt) * db
+            cost += self._barrier_scale * b.sum()
+            grad += self._barrier_scale * db
         forcing = np.zeros_like(states)
-        forcing[1:, self.dynamics.explore_index] = grad
+        forcing[1:, self._explore] = grad
         return float(cost), forcing
 
     def trajectory_cost(self, states) -> float:
@@ -308,8 +324,7 @@ class ErgodicSAC:
         """
         xs = self._check_trajectory(states)
         offset, weight = self._offset(self._target())
-        pos = xs[1:, self.dynamics.explore_index]
-        return self._cost(offset, weight, self.basis.evaluate(pos), pos)
+        return float(self._cost(offset, weight, xs[1:, self._explore]))
 
     def costate(self, states, controls) -> np.ndarray:
         """Adjoint ``rho_j = dJ/dx_j`` along a predicted trajectory, shape ``(N + 1, n)``.
@@ -362,7 +377,7 @@ class ErgodicSAC:
         phik = self._target()
         x = self._check_state(x)
         dyn, dt = self.dynamics, self.dt
-        self._stats.add(x[dyn.explore_index], dt)
+        self._stats.add(x[self._explore], dt)
         offset, weight = self._offset(phik)
 
         # 1-3: default rollout, c_k of past and future, adjoint.
@@ -380,24 +395,19 @@ class ErgodicSAC:
         # 5: tau = argmin of the mode insertion gradient; 6: saturate.
         dj_dlambda = (g * (u_star - u_def)).sum(axis=1)
         j = self._tau_lo + int(np.argmin(dj_dlambda[self._tau_lo:self._tau_hi]))
-        action = np.clip(u_star[j], -dyn.u_max, dyn.u_max)
+        action = np.minimum(np.maximum(u_star[j], -dyn.u_max), dyn.u_max)
         slope = float(g[j] @ (action - u_def[j]))
 
-        # 7: line search on the application duration.
+        # 7: line search on the application duration, all candidates in one batch.
         plan, predicted = u_def, states
         if slope < 0:
-            centre = self._edges[j] + 0.5 * dt
-            for lam in self._lambdas:
-                overlap = (np.minimum(self._edges[1:], centre + 0.5 * lam)
-                           - np.maximum(self._edges[:-1], centre - 0.5 * lam))
-                frac = np.clip(overlap / dt, 0.0, 1.0)
-                trial = u_def + frac[:, None] * (action - u_def)
-                trial_states = dyn.rollout(x, trial, dt)
-                pos = trial_states[1:, dyn.explore_index]
-                trial_cost = self._cost(offset, weight, self.basis.evaluate(pos), pos)
-                if trial_cost <= cost0 + self.armijo * slope * dt * frac.sum():
-                    plan, predicted = trial, trial_states
-                    break
+            trials = u_def + self._fractions[j][:, :, None] * (action - u_def)
+            trial_states = dyn.rollout_batch(x, trials, dt)
+            trial_cost = self._cost(offset, weight, trial_states[:, 1:, self._explore])
+            bound = cost0 + (self.armijo * slope) * self._durations[j]
+            passed = np.flatnonzero(trial_cost <= bound)
+            if passed.size:
+                plan, predicted = trials[passed[0]], trial_states[passed[0]]
         self._plan = plan
         self._predicted = predicted
         self._t += dt
