@@ -58,7 +58,7 @@ def plot_localization_snapshots(path: str | os.PathLike, snapshots: Sequence[dic
         - ``"belief_alpha"`` (optional) : opacity, a number or ``(P,)`` in
           ``[0, 1]``; default ``clip(2 / P, 0.04, 0.5)``.
 
-        Laid out in rows of at most 5 panels.
+        Laid out in balanced rows of at most 5 panels.
     search_lower, search_upper : array_like, shape (2,)
         Bounds of the search box W.
     true_outlines : list of array_like, each (n, 2)
@@ -87,8 +87,8 @@ def plot_localization_snapshots(path: str | os.PathLike, snapshots: Sequence[dic
     traj_t = check.times("traj_t", traj_t, traj.shape[0])
     dpi = check.scalar("dpi", dpi, positive=True)
 
-    ncols = min(len(snaps), MAX_COLUMNS)
-    nrows = math.ceil(len(snaps) / ncols)
+    nrows = math.ceil(len(snaps) / MAX_COLUMNS)
+    ncols = math.ceil(len(snaps) / nrows)
     fig = layers.new_figure((2.45 * ncols + 0.9, 2.75 * nrows + 0.7), dpi)
     axes = fig.subplots(nrows, ncols, squeeze=False)
     image = None

@@ -138,7 +138,8 @@ def plot_likelihood_slices(path: str | os.PathLike, likelihood: ArrayLike, lower
     trajectory : array_like, shape (T, 3)
         Visited sensing points; each panel shows the points inside its z-band.
     n_slices : int
-        Number of slices, ``1 <= n_slices <= nz``; laid out in rows of at most 4.
+        Number of slices, ``1 <= n_slices <= nz``; laid out in balanced rows of at
+        most 4.
     true_occupancy : array_like, shape (mz, my, mx), optional
         True occupancy (0/1) on the same box at any resolution; its layer
         nearest to each slice is outlined at level 0.5.
@@ -167,8 +168,8 @@ def plot_likelihood_slices(path: str | os.PathLike, likelihood: ArrayLike, lower
 
     layer, edges = slice_planes(lo[2], hi[2], lik.shape[0], n)
     z_centres = cell_centres(lo[2], hi[2], lik.shape[0])
-    ncols = min(n, MAX_COLUMNS)
-    nrows = math.ceil(n / ncols)
+    nrows = math.ceil(n / MAX_COLUMNS)
+    ncols = math.ceil(n / nrows)
     fig = layers.new_figure((2.7 * ncols + 0.8, 2.8 * nrows + 0.7), dpi)
     axes = fig.subplots(nrows, ncols, squeeze=False)
     image = None
