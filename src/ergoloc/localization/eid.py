@@ -1,0 +1,205 @@
+"""Expected information density (EID) of a frozen model under a pose belief (paper Lemma 1).
+
+For a search-space point ``s`` and a pose ``theta`` the reading sees the
+model at ``s_bar = g(theta)^{-1} s``.  With ``Gamma(s_bar)`` the contact
+probability, the chain rule (paper Eq. 9-10) gives the Fisher information
+about theta of one reading at ``s``,
+
+    I(s, theta) = J^T I(s_bar) J,   J = d(g(theta)^{-1} s) / d theta   (2 x 3),
+    I(s_bar)    = dGamma/ds_bar^T Sigma^{-1} dGamma/ds_bar,
+
+and the EID of paper Eq. (7) (labelled ``target_eid``) is the D-optimality measure of its
+expectation over the belief,
+
+    M(s)   = E_theta[ J^T I(s_bar) J ]  (3 x 3),     phi(s) = det M(s).
+
+Choices made here (all documented parameters):
+
+- ``Gamma = p`` and, by default, ``Sigma`` is the Bernoulli variance
+  ``p (1 - p)`` of the binary reading, floored at ``variance_floor``; then
+  ``I(s_bar)`` is the Fisher information of a binary reading.  A constant
+  noise standard deviation ``sigma`` can be given instead.
+- The expectation is a Monte Carlo average over at most ``n_samples``
+  particles, drawn by systematic resampling with the passed Generator (all
+  particles with their weights when there are no more than ``n_samples``).
+- Each ``J^T I J = g g^T / Sigma`` (``g = J^T dGamma/ds_bar``) has rank one,
+  so ``det M`` vanishes when the belief concentrates (it is exactly 0 for a
+  single particle).  It is regularized as
+  ``det(M + delta I)`` with ``delta = regularization * tr(M) / 3``; for a
+  well-conditioned ``M`` this is ``det M (1 + O(regularization))``, for a rank
+  one ``M`` it is ``~ regularization^2 tr(M)^3 / 9``: the trace criterion, of the
+  same degree in ``M``.  ``M`` is first divided by the largest trace over the
+  points so the determinant cannot under- or overflow.
+- The density returned for a set of points is normalized to mean 1 over the
+  points (on a uniform grid, divide by the box area to integrate to one);
+  if it is 0 everywhere (zero model gradient, or all points outside the
+  moved model) the result is uniform.  It is always finite and >= 0.
+
+Recommended import::
+
+    from ergoloc.localization.eid import (
+        expected_information_density, expected_information_grid)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ergoloc.grids import as_box, grid_points
+from ergoloc.localization.measurement import check_model, model_gradient
+from ergoloc.localization.resampling import systematic_resample
+from ergoloc.world.transform import inverse, inverse_jacobian
+
+_BLOCK = 1 << 15
+
+
+def _belief_sample(particles, weights, n_samples: int, rng: np.random.Generator):
+    th = np.asarray(particles, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    if th.ndim != 2 or th.shape[1] != 3 or th.shape[0] == 0:
+        raise ValueError(f"particles: must have shape (P, 3) with P >= 1, got {th.shape}")
+    if w.shape != (th.shape[0],) or np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+        raise ValueError(f"weights: must be {th.shape[0]} finite non-negative numbers with a "
+                         "positive sum")
+    if int(n_samples) < 1:
+        raise ValueError(f"n_samples: must be >= 1, got {n_samples}")
+    w = w / w.sum()
+    if th.shape[0] <= n_samples:
+        return th, w
+    idx = systematic_resample(w, rng, n_samples)
+    return th[idx], np.full(idx.size, 1.0 / idx.size)
+
+
+def expected_information_matrix(model, particles, weights, points, *, rng: np.random.Generator,
+                                n_samples: int = 100, sigma: float | None = None,
+                                variance_floor: float = 1e-2) -> np.ndarray:
+    """``M(s) = E_theta[J^T I(s_bar) J]`` at search-space points (paper Lemma 1).
+
+    Parameters
+    ----------
+    model : object
+        Frozen measurement model (see :mod:`ergoloc.localization.measurement`).
+    particles : array_like, shape (P, 3)
+        Belief particles ``(t_x, t_y, phi)``.
+    weights : array_like, shape (P,)
+        Non-negative weights (normalized here).
+    points : array_like, shape (N, 2)
+        Search-space points s.
+    rng : numpy.random.Generator
+        Draws the particle subsample.
+    n_samples : int
+        Largest number of particles in the Monte Carlo average.
+    sigma : float, optional
+        Constant reading noise standard deviation (> 0); default: Bernoulli
+        variance ``max(p (1 - p), variance_floor)``.
+    variance_floor : float
+        Floor of the Bernoulli variance, in (0, 0.25].
+
+    Returns
+    -------
+    ndarray, shape (N, 3, 3)
+        Symmetric positive semi-definite matrices, in units of
+        1 / (length^2) for the translation block.
+    """
+    check_model(model)
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
+        raise ValueError(f"points: must be a finite array of shape (N, 2), got {pts.shape}")
+    if sigma is not None and not sigma > 0:
+        raise ValueError(f"sigma: must be > 0, got {sigma}")
+    if not 0.0 < variance_floor <= 0.25:
+        raise ValueError(f"variance_floor: must be in (0, 0.25], got {variance_floor}")
+    theta, w = _belief_sample(particles, weights, n_samples, rng)
+    centre = np.asarray(model.centre, dtype=float)
+    out = np.zeros((pts.shape[0], 3, 3))
+    step = max(1, _BLOCK // theta.shape[0])
+    for j in range(0, pts.shape[0], step):
+        block = pts[j:j + step]
+        p, grad = model_gradient(model, inverse(theta, block, centre))
+        jac = inverse_jacobian(theta, block, centre)
+        g = np.einsum("snij,sni->snj", jac, grad)
+        var = sigma ** 2 if sigma is not None else np.maximum(p * (1.0 - p), variance_floor)
+        scale = w[:, None] / var
+        out[j:j + step] = np.einsum("sn,sni,snj->nij", scale, g, g)
+    return out
+
+
+def information_density_from_matrix(matrix, regularization: float = 1e-2) -> np.ndarray:
+    """Regularized D-optimality ``det(M + delta I)``, normalized to mean 1.
+
+    Parameters
+    ----------
+    matrix : array_like, shape (N, 3, 3)
+        Expected information matrices ``M(s)``.
+    regularization : float
+        ``delta = regularization * tr(M) / 3``; in (0, 1].
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Finite, >= 0, mean 1 (uniform when every ``M`` is zero or non-finite).
+    """
+    m = np.asarray(matrix, dtype=float)
+    if m.ndim != 3 or m.shape[1:] != (3, 3):
+        raise ValueError(f"matrix: must have shape (N, 3, 3), got {m.shape}")
+    if not 0.0 < regularization <= 1.0:
+        raise ValueError(f"regularization: must be in (0, 1], got {regularization}")
+    if m.shape[0] == 0:
+        return np.zeros(0)
+    finite = np.all(np.isfinite(m), axis=(1, 2))
+    m = np.where(finite[:, None, None], m, 0.0)
+    trace = np.trace(m, axis1=1, axis2=2)
+    top = float(np.max(trace))
+    if not top > 0:
+        return np.ones(m.shape[0])
+    m = m / top
+    delta = regularization * trace / top / 3.0
+    density = np.maximum(np.linalg.det(m + delta[:, None, None] * np.eye(3)), 0.0)
+    total = float(np.sum(density))
+    if not (np.isfinite(total) and total > 0):
+        return np.ones(m.shape[0])
+    return density * (m.shape[0] / total)
+
+
+def expected_information_density(model, particles, weights, points, *,
+                                 rng: np.random.Generator, n_samples: int = 100,
+                                 regularization: float = 1e-2, sigma: float | None = None,
+                                 variance_floor: float = 1e-2) -> np.ndarray:
+    """EID ``phi(s)`` of paper Eq. (7) at search-space points, normalized to mean 1.
+
+    Parameters are those of :func:`expected_information_matrix` and
+    :func:`information_density_from_matrix`.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Finite, >= 0, mean 1 over the points.
+    """
+    m = expected_information_matrix(model, particles, weights, points, rng=rng,
+                                    n_samples=n_samples, sigma=sigma,
+                                    variance_floor=variance_floor)
+    return information_density_from_matrix(m, regularization)
+
+
+def expected_information_grid(model, particles, weights, lower, upper, shape, *,
+                              rng: np.random.Generator, **kwargs) -> np.ndarray:
+    """EID on the cell centres of a grid over W, integrating to one.
+
+    Parameters
+    ----------
+    lower, upper : array_like, shape (2,)
+        The search-space box W.
+    shape : tuple of int
+        Grid shape ``(n_y, n_x)`` (image convention of :mod:`ergoloc.grids`).
+    **kwargs
+        Passed to :func:`expected_information_density`.
+
+    Returns
+    -------
+    ndarray, shape ``shape``
+        Density values with ``sum * cell_area = 1`` (midpoint rule).
+    """
+    lo, hi = as_box(lower, upper)
+    pts = grid_points(lo, hi, shape)
+    density = expected_information_density(model, particles, weights, pts, rng=rng, **kwargs)
+    return (density / float(np.prod(hi - lo))).reshape(tuple(int(n) for n in shape))

@@ -1,0 +1,127 @@
+"""Compact store of a reading history for static-parameter filtering.
+
+theta is static, so the posterior after ``n`` readings is the prior times
+the likelihood of the whole history (paper Eq. 11 applied ``n`` times):
+
+    log p(theta | y_1..n) = log p_0(theta) + sum_n log p(y_n | theta, x_n) + const.
+
+A resample-move step needs this sum for new poses, so the history must be
+kept; at 20 Hz it grows by 1200 readings a minute.  Readings are therefore
+snapped to the centres of square cells of side ``cell_size`` in W and
+stored once per (cell, reading value) with a count ``c``:
+
+    sum_n log p(y_n | theta, x_n)  ~=  sum_cells c_k log p(y_k | theta, x_k).
+
+The filter uses the snapped position for the incremental weight update as
+well, so the incremental weights and the compact history sum are the same
+number (up to rounding).  The approximation moves each reading by at most
+``cell_size / sqrt(2)``; it is exact for ``cell_size = 0``, which only
+merges readings at identical positions.
+
+Recommended import::
+
+    from ergoloc.localization.history import MeasurementHistory
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class MeasurementHistory:
+    """Readings de-duplicated into cells of W with counts.
+
+    Parameters
+    ----------
+    cell_size : float
+        Side of the square cells readings are snapped to, in W's length
+        units; ``0`` keeps exact positions (merging exact duplicates only).
+    """
+
+    def __init__(self, cell_size: float):
+        if not (np.isfinite(cell_size) and cell_size >= 0.0):
+            raise ValueError(f"cell_size: must be a finite number >= 0, got {cell_size}")
+        self.cell_size = float(cell_size)
+        self._index: dict[tuple, int] = {}
+        self._points = np.empty((16, 2))
+        self._readings = np.empty(16, dtype=bool)
+        self._counts = np.empty(16, dtype=np.int64)
+        self._size = 0
+        self.n_readings = 0
+
+    def __len__(self) -> int:
+        return self._size
+
+    @property
+    def points(self) -> np.ndarray:
+        """Stored (snapped) positions, shape (H, 2)."""
+        return self._points[: self._size]
+
+    @property
+    def readings(self) -> np.ndarray:
+        """Stored readings, bool, shape (H,)."""
+        return self._readings[: self._size]
+
+    @property
+    def counts(self) -> np.ndarray:
+        """Number of readings merged into each entry, shape (H,)."""
+        return self._counts[: self._size]
+
+    def snap(self, points: np.ndarray) -> np.ndarray:
+        """Centres of the cells containing ``points`` (identity for ``cell_size = 0``).
+
+        Parameters
+        ----------
+        points : ndarray, shape (N, 2)
+
+        Returns
+        -------
+        ndarray, shape (N, 2)
+        """
+        if self.cell_size == 0.0:
+            return np.array(points, dtype=float)
+        return (np.floor(points / self.cell_size) + 0.5) * self.cell_size
+
+    def _grow(self, needed: int) -> None:
+        cap = self._points.shape[0]
+        if needed <= cap:
+            return
+        new = max(needed, 2 * cap)
+        self._points = np.concatenate([self._points, np.empty((new - cap, 2))])
+        self._readings = np.concatenate([self._readings, np.empty(new - cap, dtype=bool)])
+        self._counts = np.concatenate([self._counts, np.empty(new - cap, dtype=np.int64)])
+
+    def add(self, points, readings) -> np.ndarray:
+        """Append readings; return their snapped positions.
+
+        Parameters
+        ----------
+        points : array_like, shape (N, 2)
+            Finite search-space positions of the readings.
+        readings : array_like of bool, shape (N,)
+
+        Returns
+        -------
+        ndarray, shape (N, 2)
+            The positions the readings were stored at.
+        """
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
+            raise ValueError(f"points: must be a finite array of shape (N, 2), got {pts.shape}")
+        y = np.asarray(readings, dtype=bool)
+        snapped = self.snap(pts)
+        keys = np.floor(pts / self.cell_size).astype(np.int64) if self.cell_size else snapped
+        self._grow(self._size + pts.shape[0])
+        for key_xy, point, reading in zip(keys.tolist(), snapped, y.tolist(), strict=True):
+            key = (key_xy[0], key_xy[1], reading)
+            k = self._index.get(key)
+            if k is None:
+                k = self._size
+                self._index[key] = k
+                self._points[k] = point
+                self._readings[k] = reading
+                self._counts[k] = 0
+                self._size += 1
+            self._counts[k] += 1
+        self.n_readings += pts.shape[0]
+        return snapped

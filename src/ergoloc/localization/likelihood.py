@@ -1,0 +1,188 @@
+"""Reading likelihood p(y | theta, x) of a moved environment (paper Sec. VI-B).
+
+The frozen model gives p(s_bar) = p(y = 1 | s_bar) in its own frame P.  A
+reading ``y`` taken at the search-space point ``x`` under the transform
+``g(theta)`` sees the model at ``s_bar = g(theta)^{-1} x``
+(:func:`ergoloc.world.transform.inverse`).  The sensor's noise rates are
+folded in,
+
+    P(y = 1 | theta, x) = fp + (1 - fp - fn) p(g(theta)^{-1} x),
+
+with ``fp`` the false-positive and ``fn`` the false-negative rate; outside
+the model domain ``p = 0`` (free space), so ``P(y = 1) = fp`` there.  So
+that one reading can never rule a pose out completely (a learned model is
+never exactly right), the probability of the observed reading is clipped
+to ``[eps, 1 - eps]``; a reading at the floor ``log(eps)`` is "impossible"
+for that pose.  This is the likelihood of the Bayes update of paper
+Eq. (11) (labelled ``bayes_update`` in the source; Eq. 9 when only
+labelled equations are counted).
+
+A reading history is summed as ``sum_n c_n log p(y_n | theta, x_n)`` with
+optional integer multiplicities ``c_n`` (see
+:class:`ergoloc.localization.history.MeasurementHistory`).  Evaluation runs
+in blocks of at most ``max_block`` (pose, point) pairs to bound memory.
+
+Recommended import::
+
+    from ergoloc.localization.likelihood import ContactLikelihood
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ergoloc.localization.measurement import check_model, model_probability
+from ergoloc.world.transform import inverse
+
+
+def _as_theta(theta) -> np.ndarray:
+    th = np.asarray(theta, dtype=float)
+    if th.ndim != 2 or th.shape[1] != 3:
+        raise ValueError(f"theta: must have shape (P, 3), got {th.shape}")
+    return th
+
+
+def _as_points(points) -> np.ndarray:
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"points: must have shape (N, 2), got {pts.shape}")
+    return pts
+
+
+def as_readings(readings, n: int) -> np.ndarray:
+    """Validate binary readings and return them as a bool array of shape (n,)."""
+    r = np.asarray(readings)
+    if r.shape != (n,):
+        raise ValueError(f"readings: must have shape ({n},), got {r.shape}")
+    if r.size and not np.all((r == 0) | (r == 1)):
+        raise ValueError("readings: must be 0 or 1")
+    return r.astype(bool)
+
+
+class ContactLikelihood:
+    """Likelihood of binary contact readings under a moved frozen model.
+
+    Parameters
+    ----------
+    model : object
+        Measurement model in its frame P (see
+        :mod:`ergoloc.localization.measurement`).
+    false_positive : float
+        P(y = 1 | free space), in ``[0, 1)``.
+    false_negative : float
+        P(y = 0 | contact), in ``[0, 1)``; ``false_positive + false_negative < 1``.
+    eps : float
+        Clip level in ``(0, 0.5)``: a reading's probability is kept in
+        ``[eps, 1 - eps]``.
+    max_block : int
+        Largest number of (pose, point) pairs evaluated at once (>= 1).
+    """
+
+    def __init__(self, model, false_positive: float = 0.0, false_negative: float = 0.0,
+                 eps: float = 1e-3, max_block: int = 1 << 15):
+        check_model(model)
+        if not 0.0 <= false_positive < 1.0:
+            raise ValueError(f"false_positive: must be in [0, 1), got {false_positive}")
+        if not 0.0 <= false_negative < 1.0:
+            raise ValueError(f"false_negative: must be in [0, 1), got {false_negative}")
+        if false_positive + false_negative >= 1.0:
+            raise ValueError(f"false_positive: false_positive + false_negative must be < 1, got "
+                             f"{false_positive} + {false_negative}")
+        if not 0.0 < eps < 0.5:
+            raise ValueError(f"eps: must be in (0, 0.5), got {eps}")
+        if int(max_block) < 1:
+            raise ValueError(f"max_block: must be >= 1, got {max_block}")
+        self.model = model
+        self.false_positive = float(false_positive)
+        self.false_negative = float(false_negative)
+        self.eps = float(eps)
+        self.max_block = int(max_block)
+        self.centre = np.asarray(model.centre, dtype=float)
+
+    @property
+    def log_floor(self) -> float:
+        """``log(eps)``: the log-probability of a reading the pose rules out."""
+        return float(np.log(self.eps))
+
+    def _blocks(self, n_theta: int, n_points: int):
+        """Yield (theta slice, point slice) pairs covering all pairs in bounded blocks."""
+        rows = max(1, self.max_block // max(n_points, 1))
+        cols = max(1, min(n_points, self.max_block))
+        for i in range(0, n_theta, rows):
+            for j in range(0, n_points, cols):
+                yield slice(i, min(i + rows, n_theta)), slice(j, min(j + cols, n_points))
+
+    def _contact_block(self, theta: np.ndarray, points: np.ndarray) -> np.ndarray:
+        p = model_probability(self.model, inverse(theta, points, self.centre))
+        return self.false_positive + (1.0 - self.false_positive - self.false_negative) * p
+
+    def prob_contact(self, theta, points) -> np.ndarray:
+        """P(y = 1 | theta, x), clipped to ``[eps, 1 - eps]``.
+
+        Parameters
+        ----------
+        theta : array_like, shape (P, 3)
+        points : array_like, shape (N, 2)
+            Search-space points x.
+
+        Returns
+        -------
+        ndarray, shape (P, N)
+        """
+        th, pts = _as_theta(theta), _as_points(points)
+        out = np.empty((th.shape[0], pts.shape[0]))
+        for rows, cols in self._blocks(th.shape[0], pts.shape[0]):
+            out[rows, cols] = self._contact_block(th[rows], pts[cols])
+        return np.clip(out, self.eps, 1.0 - self.eps)
+
+    def log_prob(self, theta, points, readings) -> np.ndarray:
+        """Per-reading log p(y_n | theta_i, x_n).
+
+        Parameters
+        ----------
+        theta : array_like, shape (P, 3)
+        points : array_like, shape (N, 2)
+        readings : array_like of {0, 1}, shape (N,)
+
+        Returns
+        -------
+        ndarray, shape (P, N)
+            Values in ``[log(eps), log(1 - eps)]`` (NaN only if the model returns NaN).
+        """
+        th, pts = _as_theta(theta), _as_points(points)
+        y = as_readings(readings, pts.shape[0])
+        out = np.empty((th.shape[0], pts.shape[0]))
+        for rows, cols in self._blocks(th.shape[0], pts.shape[0]):
+            p1 = self._contact_block(th[rows], pts[cols])
+            out[rows, cols] = np.where(y[cols], p1, 1.0 - p1)
+        return np.log(np.clip(out, self.eps, 1.0 - self.eps))
+
+    def log_likelihood(self, theta, points, readings, counts=None) -> np.ndarray:
+        """Log-likelihood of a batch of readings, ``sum_n c_n log p(y_n | theta, x_n)``.
+
+        Parameters
+        ----------
+        theta : array_like, shape (P, 3)
+        points : array_like, shape (N, 2)
+        readings : array_like of {0, 1}, shape (N,)
+        counts : array_like of int, shape (N,), optional
+            Multiplicity ``c_n >= 0`` of each reading (default 1).
+
+        Returns
+        -------
+        ndarray, shape (P,)
+        """
+        th, pts = _as_theta(theta), _as_points(points)
+        y = as_readings(readings, pts.shape[0])
+        if counts is None:
+            c = np.ones(pts.shape[0])
+        else:
+            c = np.asarray(counts, dtype=float)
+            if c.shape != (pts.shape[0],) or np.any(c < 0):
+                raise ValueError(f"counts: must be {pts.shape[0]} non-negative numbers")
+        out = np.zeros(th.shape[0])
+        for rows, cols in self._blocks(th.shape[0], pts.shape[0]):
+            p1 = self._contact_block(th[rows], pts[cols])
+            q = np.clip(np.where(y[cols], p1, 1.0 - p1), self.eps, 1.0 - self.eps)
+            out[rows] += np.log(q) @ c[cols]
+        return out
