@@ -1,3 +1,7 @@
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from PIL import Image
@@ -75,3 +79,16 @@ def test_save_gif_rejects_no_frames(tmp_path):
     with pytest.raises(ValueError, match=r"^frames:"):
         save_gif([], tmp_path / "a.gif", fps=10)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_rendering_never_touches_pyplot(tmp_path):
+    code = (
+        "import sys\n"
+        "import numpy as np\n"
+        "from ergoloc.viz import plot_likelihood_map\n"
+        f"plot_likelihood_map({str(tmp_path / 'm.png')!r}, np.eye(4), [0, 0], [1, 1], [], [])\n"
+        "assert 'matplotlib.pyplot' not in sys.modules\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    subprocess.run([sys.executable, "-c", code], check=True, env=env, timeout=120)
+    assert (tmp_path / "m.png").stat().st_size > 0

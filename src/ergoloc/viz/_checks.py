@@ -67,8 +67,10 @@ def box(lower: Any, upper: Any, dim: int, names: tuple[str, str] = ("lower", "up
 
 
 def points(name: str, value: Any, dim: int, label: str = "N") -> np.ndarray:
-    """Finite points of shape ``(N, dim)``; ``N = 0`` is allowed."""
+    """Finite points of shape ``(N, dim)``; ``N = 0`` is allowed (also as an empty list)."""
     arr = as_float(name, value)
+    if arr.shape == (0,):
+        arr = arr.reshape(0, dim)
     if arr.ndim != 2 or arr.shape[1] != dim:
         raise ValueError(f"{name}: must have shape ({label}, {dim}), got {arr.shape}")
     return finite(name, arr)
