@@ -1,0 +1,458 @@
+"""MuJoCo simulation of the paper's Sphero SPRK experiment (Sec. VIII, Fig. 7-8).
+
+:class:`MujocoRobot` implements :class:`ergoloc.world.robot.Robot` with a
+rolling sphere among static objects (:mod:`~ergoloc.world.physics.scene`).
+The controller only sees a double integrator; everything in between is
+modelled the way the real system works:
+
+1. Command.  ``u`` (domain units / s^2, ``|u_i| <= u_max``) applied for
+   ``duration`` becomes a desired velocity ``v_d``
+   (:class:`~ergoloc.world.physics.drive.VelocityCommand`) and then a Sphero
+   command: heading ``atan2(v_d)`` and speed ``|v_d|``.
+2. Drive.  The robot is driven the way a Sphero is: an internal drive tracks
+   the commanded heading and speed
+   (:class:`~ergoloc.world.physics.drive.SpheroDrive`) and realizes the
+   acceleration ``a`` it asks for as a rolling torque on the shell,
+   ``tau = (I + m R^2) / R * (z x a)``, the torque that gives a sphere
+   rolling without slip the acceleration ``a``.  Torque, not a force at the
+   centre, is chosen because that is what the internal wheels exert: the
+   floor's friction moves the robot, so against an object the shell spins,
+   slips and pushes like a real Sphero.
+3. Collision sensing.  An accelerometer site at the shell centre feeds the
+   IMU-style detector (:mod:`~ergoloc.world.physics.collision`), evaluated
+   at ``collision.imu_rate_hz``; reported collisions are latched until the
+   next sensor sample.  MuJoCo's contact list is used only for the
+   ground-truth fields of :meth:`MujocoRobot.recorded`.
+4. Position.  A simulated overhead camera
+   (:mod:`~ergoloc.world.physics.tracker`) with noise and latency; the state
+   ``[position, velocity]`` given to the controller is its alpha-beta
+   estimate.
+
+Sensor samples are taken at ``k / rate_hz`` since reset: reading 1 if a
+collision was reported since the previous sample, position and state from
+the tracker's estimate.  Time advances in whole physics steps, so
+``duration`` must be a multiple of ``dt_physics``.
+
+Randomness (tracker and IMU noise) comes only from the generator given to
+the constructor or created by ``reset(seed)``; runs are bit-for-bit
+repeatable.
+
+Recommended import::
+
+    from ergoloc.world.physics.mujoco_robot import MujocoRobot
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from ergoloc.world.physics.collision import CollisionConfig, CollisionDetector, body_frame
+from ergoloc.world.physics.drive import SpheroDrive, VelocityCommand, heading_speed
+from ergoloc.world.physics.scene import (
+    IMU_SENSOR,
+    IMU_SITE,
+    ROBOT_BODY,
+    ROBOT_GEOM,
+    SpheroBody,
+    build_scene,
+)
+from ergoloc.world.physics.tracker import OverheadTracker, TrackerConfig
+from ergoloc.world.robot import Observation
+
+_EPS_T = 1e-9
+BUMP_MERGE_GAP = 0.25
+"""Contacts less than this many seconds apart form one bump (rebounds), s."""
+
+
+def import_mujoco():
+    """Import :mod:`mujoco` or raise ImportError with a one-line install hint."""
+    try:
+        import mujoco
+    except ImportError as err:
+        raise ImportError(
+            "MujocoRobot needs MuJoCo: pip install 'ergoloc[physics]'"
+        ) from err
+    return mujoco
+
+
+def _config(cls, value, name: str):
+    if value is None:
+        return cls()
+    if isinstance(value, cls):
+        return value
+    if isinstance(value, Mapping):
+        try:
+            return cls(**value)
+        except TypeError as err:
+            raise ValueError(f"{name}: unknown setting ({err})") from err
+    raise ValueError(f"{name}: must be a {cls.__name__} or a mapping, got {type(value).__name__}")
+
+
+class MujocoRobot:
+    """Simulated Sphero SPRK with IMU collision sensing and an overhead tracker.
+
+    Parameters
+    ----------
+    objects : sequence
+        Static objects: shapes with ``outline(n)`` or ``(n, 2)`` polygons
+        (domain units).
+    lower, upper : array_like, shape (2,)
+        Domain bounds (domain units); walls stand at the bounds.
+    x0 : array_like, shape (2,) or (4,)
+        Start position, or a double-integrator state at rest
+        ``[position, 0, 0]``.
+    dt_physics : float
+        Physics step (s).
+    rate_hz : float
+        Contact-sensor sample rate (Hz).
+    collision : CollisionConfig or mapping, optional
+    tracker : TrackerConfig or mapping, optional
+    drive : SpheroDrive or mapping, optional
+    body : SpheroBody or mapping, optional
+    rng : numpy.random.Generator, optional
+        Noise source; without it :meth:`reset` needs a seed.
+    command_mode : {"integrate", "feedback"}
+        How ``u`` becomes a velocity command (see ``drive``).
+    u_max : float
+        Bound on ``|u_i|`` (domain units / s^2).
+    length_scale : float
+        Metres per domain unit.
+    walls : bool
+        Arena walls at the domain bounds.
+    object_height : float
+        Height of the object prisms (m).
+    n_outline : int
+        Outline points asked from shapes.
+    """
+
+    def __init__(
+        self,
+        objects,
+        lower,
+        upper,
+        x0,
+        dt_physics: float = 0.002,
+        rate_hz: float = 20.0,
+        collision: CollisionConfig | Mapping | None = None,
+        tracker: TrackerConfig | Mapping | None = None,
+        drive: SpheroDrive | Mapping | None = None,
+        body: SpheroBody | Mapping | None = None,
+        rng: np.random.Generator | None = None,
+        command_mode: str = "integrate",
+        u_max: float = 1.0,
+        length_scale: float = 1.0,
+        walls: bool = True,
+        object_height: float = 0.1,
+        n_outline: int = 64,
+    ):
+        mujoco = import_mujoco()
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"rate_hz: must be > 0, got {rate_hz}")
+        if rng is not None and not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
+        self.collision_config = _config(CollisionConfig, collision, "collision")
+        self.tracker_config = _config(TrackerConfig, tracker, "tracker")
+        self.drive = _config(SpheroDrive, drive, "drive")
+        self.body = _config(SpheroBody, body, "body")
+        self.rate_hz = float(rate_hz)
+        self.dt_physics = float(dt_physics)
+        state0 = np.asarray(x0, dtype=float)
+        if state0.shape == (4,):
+            if np.any(state0[2:] != 0):
+                raise ValueError(f"x0: a (4,) start state must be at rest, got {state0}")
+            state0 = state0[:2]
+        self.x0 = state0
+        self.scene = build_scene(
+            objects,
+            lower,
+            upper,
+            state0,
+            dt_physics=dt_physics,
+            length_scale=length_scale,
+            body=self.body,
+            walls=walls,
+            object_height=object_height,
+            n_outline=n_outline,
+        )
+        self.length_scale = self.scene.length_scale
+        self.command = VelocityCommand(
+            self.drive.max_speed / self.length_scale, u_max, command_mode
+        )
+        self._mj = mujoco
+        self.model = mujoco.MjModel.from_xml_string(self.scene.xml)
+        self.data = mujoco.MjData(self.model)
+        self._body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, ROBOT_BODY)
+        self._robot_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, ROBOT_GEOM)
+        self._site_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, IMU_SITE)
+        sensor_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, IMU_SENSOR)
+        self._sensor_adr = int(self.model.sensor_adr[sensor_id])
+        self._geom_object = np.full(self.model.ngeom, -1, dtype=int)
+        for name, index in self.scene.geom_object.items():
+            gid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)
+            self._geom_object[gid] = index
+        self._obstacle = self._geom_object != -1
+        inertia = float(self.model.body_inertia[self._body_id][0])
+        r = self.body.radius
+        self._torque_gain = (inertia + float(self.model.body_mass[self._body_id]) * r * r) / r
+        self._rng_given = rng
+        self.rng = rng
+        self._ready = False
+        self.detector = CollisionDetector(self.collision_config)
+        self.tracker = OverheadTracker(self.tracker_config)
+        self._reset_state()
+
+    # ------------------------------------------------------------------ state
+    def _reset_state(self) -> None:
+        self._n = 0
+        self._psi = 0.0
+        self._psi_cmd = 0.0
+        self._speed_cmd = 0.0
+        self._v_cmd = np.zeros(2)
+        self._imu_sum = np.zeros(2)
+        self._imu_count = 0
+        self._next_imu = 1
+        self._next_sample = 1
+        self._latched_event = False
+        self._latched_contact = False
+        self._latched_object = -1
+        self._in_contact = False
+        self._log: dict[str, list] = {
+            k: []
+            for k in (
+                "t",
+                "position",
+                "velocity",
+                "reading",
+                "true_position",
+                "contact",
+                "contact_object",
+                "command_velocity",
+                "qpos",
+            )
+        }
+        self._detections: list[float] = []
+        self._bumps: list[list[float]] = []
+
+    def _true_position(self) -> np.ndarray:
+        return self.data.qpos[0:2].copy()
+
+    def reset(self, seed: int | None = None) -> Observation:
+        """Put the robot at rest at ``x0`` and return the first observation.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Seed of a fresh noise generator; without it the generator given
+            to the constructor continues.
+        """
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        elif self._rng_given is None:
+            raise ValueError("seed: required by reset() when the robot was built without rng")
+        mj = self._mj
+        mj.mj_resetData(self.model, self.data)
+        self.data.qpos[0:2] = self.x0 * self.length_scale
+        self.data.qpos[2] = self.body.radius
+        self.data.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
+        mj.mj_forward(self.model, self.data)
+        self._reset_state()
+        self.command.reset()
+        self.detector.reset()
+        self.tracker.reset(0.0, self._true_position())
+        self._ready = True
+        p = self.x0.copy()
+        return Observation(t=0.0, state=np.r_[p, 0.0, 0.0], position=p)
+
+    @property
+    def t(self) -> float:
+        """Simulated time since reset (s)."""
+        return self._n * self.dt_physics
+
+    # -------------------------------------------------------------- stepping
+    def _n_steps(self, duration: float) -> int:
+        duration = float(duration)
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration: must be > 0, got {duration}")
+        n = round(duration / self.dt_physics)
+        if n < 1 or abs(n * self.dt_physics - duration) > 1e-6 * self.dt_physics:
+            raise ValueError(
+                f"duration: must be a multiple of dt_physics={self.dt_physics}, got {duration}"
+            )
+        return n
+
+    def _physics_step(self) -> None:
+        mj, d = self._mj, self.data
+        drive = self.drive
+        dt = self.dt_physics
+        self._psi = drive.slew_heading(self._psi, self._psi_cmd, dt)
+        a = drive.acceleration(self._psi, self._psi_cmd, self._speed_cmd, d.qvel[0:2])
+        k = self._torque_gain
+        d.xfrc_applied[self._body_id, 3] = -k * a[1]
+        d.xfrc_applied[self._body_id, 4] = k * a[0]
+        v_before = d.qvel[0:3].copy()
+        mj.mj_step(self.model, d)
+        self._n += 1
+        acc = d.site_xmat[self._site_id].reshape(3, 3) @ d.sensordata[
+            self._sensor_adr : self._sensor_adr + 3
+        ]
+        self._imu_sum += acc[0:2]
+        self._imu_count += 1
+        self._record_contacts(v_before)
+
+    def _obstacle_contact(self) -> tuple[int, np.ndarray] | None:
+        """(object index, contact normal (3,)) of a robot-obstacle contact, or None."""
+        d = self.data
+        if not d.ncon:
+            return None
+        geom = d.contact.geom
+        robot = (geom[:, 0] == self._robot_geom) | (geom[:, 1] == self._robot_geom)
+        other = np.where(geom[:, 0] == self._robot_geom, geom[:, 1], geom[:, 0])
+        hits = np.flatnonzero(robot & self._obstacle[other])
+        if not hits.size:
+            return None
+        return int(self._geom_object[other[hits[0]]]), d.contact.frame[hits[0], 0:3].copy()
+
+    def _record_contacts(self, v_before: np.ndarray) -> None:
+        """Update the ground-truth contact latch and bump list after a step."""
+        t = self.t
+        hit = self._obstacle_contact()
+        touching = hit is not None
+        if touching:
+            obj, normal = hit
+            self._latched_contact = True
+            if self._latched_object == -1:
+                self._latched_object = obj
+            if not self._in_contact:
+                speed = abs(float(np.dot(v_before, normal)))
+                if self._bumps and t - self._bumps[-1][1] <= BUMP_MERGE_GAP:
+                    self._bumps[-1][1] = t
+                else:
+                    self._bumps.append([t, t, float(obj), speed])
+            else:
+                self._bumps[-1][1] = t
+        self._in_contact = touching
+
+    def _imu_sample(self) -> None:
+        t = self.t
+        a_mean = self._imu_sum / max(self._imu_count, 1)
+        self._imu_sum = np.zeros(2)
+        self._imu_count = 0
+        f = self._speed_cmd / self.drive.max_speed
+        if self.detector.process(t, body_frame(a_mean, self._psi), f, self.rng):
+            self._latched_event = True
+            self._detections.append(t)
+
+    def _sensor_sample(self, out: dict) -> None:
+        p_m, v_m = self.tracker.estimate()
+        p = p_m / self.length_scale
+        v = v_m / self.length_scale
+        log = self._log
+        log["t"].append(self.t)
+        log["position"].append(p)
+        log["velocity"].append(v)
+        log["reading"].append(int(self._latched_event))
+        log["true_position"].append(self._true_position() / self.length_scale)
+        log["contact"].append(int(self._latched_contact))
+        log["contact_object"].append(self._latched_object)
+        log["command_velocity"].append(self._v_cmd.copy())
+        log["qpos"].append(self.data.qpos.copy())
+        out["t"].append(self.t)
+        out["p"].append(p)
+        out["y"].append(int(self._latched_event))
+        self._latched_event = False
+        self._latched_contact = False
+        self._latched_object = -1
+
+    def step(self, u, duration: float) -> Observation:
+        """Apply the acceleration command ``u`` for ``duration`` seconds.
+
+        Parameters
+        ----------
+        u : array_like, shape (2,)
+            Double-integrator acceleration (domain units / s^2).
+        duration : float
+            Seconds; a multiple of ``dt_physics``.
+
+        Returns
+        -------
+        Observation
+            ``state = [tracked position, estimated velocity]`` (4,) and the
+            sensor samples taken during the step.
+        """
+        if not self._ready:
+            raise ValueError("reset: call reset() before step()")
+        n_steps = self._n_steps(duration)
+        _, v_hat = self.tracker.estimate()
+        v_d = self.command.update(u, float(duration), v_hat / self.length_scale)
+        self._v_cmd = v_d
+        self._psi_cmd, self._speed_cmd = heading_speed(v_d * self.length_scale, self._psi_cmd)
+        imu_period = 1.0 / self.collision_config.imu_rate_hz
+        sample_period = 1.0 / self.rate_hz
+        out: dict[str, list] = {"t": [], "p": [], "y": []}
+        for _ in range(n_steps):
+            self._physics_step()
+            t = self.t
+            while self._next_imu * imu_period <= t + _EPS_T:
+                self._imu_sample()
+                self._next_imu += 1
+            self.tracker.capture(t, self._true_position(), self.rng)
+            self.tracker.deliver(t)
+            while self._next_sample * sample_period <= t + _EPS_T:
+                self._sensor_sample(out)
+                self._next_sample += 1
+        p_m, v_m = self.tracker.estimate()
+        p = p_m / self.length_scale
+        return Observation(
+            t=self.t,
+            state=np.r_[p, v_m / self.length_scale],
+            position=p,
+            sample_t=np.asarray(out["t"], dtype=float),
+            sample_positions=np.asarray(out["p"], dtype=float).reshape(-1, 2),
+            sample_readings=np.asarray(out["y"], dtype=int),
+        )
+
+    def close(self) -> None:
+        """Nothing to release; the simulated robot simply stops."""
+        self._speed_cmd = 0.0
+
+    # ------------------------------------------------------------- records
+    def recorded(self) -> dict[str, np.ndarray]:
+        """Everything sampled since reset, ready for ``numpy.savez``.
+
+        Returns
+        -------
+        dict of ndarray
+            Per sensor sample (k rows): ``t``, ``position`` (k, 2) and
+            ``velocity`` (k, 2) as estimated from the tracker, ``reading``
+            (detector), ``command_velocity`` (k, 2) ``v_d``, and ground truth
+            from the physics: ``true_position`` (k, 2), ``contact`` (MuJoCo
+            contact with an object or wall since the previous sample),
+            ``contact_object`` (object index, -2 wall, -1 none), ``qpos``
+            (k, 7).  Per event: ``detection_t`` (E,) times of reported
+            collisions; ``bump_start``, ``bump_end``, ``bump_object``,
+            ``bump_speed`` (B,) true contact episodes (contacts less than
+            ``BUMP_MERGE_GAP`` apart merged) with the approach speed along the contact
+            normal at onset (m/s).  Positions are in domain units.
+        """
+        log = self._log
+        out = {
+            "t": np.asarray(log["t"], dtype=float),
+            "position": np.asarray(log["position"], dtype=float).reshape(-1, 2),
+            "velocity": np.asarray(log["velocity"], dtype=float).reshape(-1, 2),
+            "reading": np.asarray(log["reading"], dtype=int),
+            "true_position": np.asarray(log["true_position"], dtype=float).reshape(-1, 2),
+            "contact": np.asarray(log["contact"], dtype=int),
+            "contact_object": np.asarray(log["contact_object"], dtype=int),
+            "command_velocity": np.asarray(log["command_velocity"], dtype=float).reshape(-1, 2),
+            "qpos": np.asarray(log["qpos"], dtype=float).reshape(-1, self.model.nq),
+            "detection_t": np.asarray(self._detections, dtype=float),
+        }
+        bumps = np.asarray(self._bumps, dtype=float).reshape(-1, 4)
+        out["bump_start"] = bumps[:, 0]
+        out["bump_end"] = bumps[:, 1]
+        out["bump_object"] = bumps[:, 2].astype(int)
+        out["bump_speed"] = bumps[:, 3]
+        return out
