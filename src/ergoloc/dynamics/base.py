@@ -85,6 +85,11 @@ class ControlAffine:
     state_names: tuple[str, ...]
 
     @property
+    def nominal_control(self) -> np.ndarray:
+        """Input used where a plan has no action yet, shape ``(m,)``; zero here."""
+        return np.zeros(self.n_control)
+
+    @property
     def dim(self) -> int:
         """Number of explored coordinates ``v``."""
         return int(self.explore_index.size)
@@ -135,6 +140,8 @@ class ControlAffine:
         For RK4 the stage Jacobians are chained: ``K1 = A(x)``,
         ``K2 = A(x + dt/2 k1) (I + dt/2 K1)``, ``K3 = A(x + dt/2 k2) (I + dt/2 K2)``,
         ``K4 = A(x + dt k3) (I + dt K3)``, and ``dPhi/dx = I + dt/6 (K1 + 2K2 + 2K3 + K4)``.
+        The same code serves batches ``x (..., n)``, ``u (..., m)`` for models whose
+        ``f`` and ``dfdx`` broadcast over leading axes.
         """
         eye = np.eye(self.n_state)
         k1 = self.f(x, u)
@@ -147,6 +154,12 @@ class ControlAffine:
         j3 = self.dfdx(x3, u) @ (eye + 0.5 * dt * j2)
         j4 = self.dfdx(x + dt * k3, u) @ (eye + dt * j3)
         return eye + (dt / 6.0) * (j1 + 2.0 * j2 + 2.0 * j3 + j4)
+
+    def step_jacobians(self, states: np.ndarray, controls: np.ndarray, dt: float) -> np.ndarray:
+        """:meth:`step_jacobian` along a rollout: ``states (N, n)``, ``controls (N, m)``
+        give shape ``(N, n, n)``."""
+        return np.stack([self.step_jacobian(x, u, dt) for x, u in zip(states, controls,
+                                                                       strict=True)])
 
     def rollout(self, x0: np.ndarray, controls: np.ndarray, dt: float) -> np.ndarray:
         """States visited under piecewise-constant controls.
@@ -208,10 +221,11 @@ class ControlAffine:
         -------
         ndarray, shape (N + 1, n)
         """
+        jac = self.step_jacobians(states[:-1], controls, dt)
         rho = np.empty_like(forcing)
         rho[-1] = forcing[-1]
         for j in range(controls.shape[0] - 1, -1, -1):
-            rho[j] = forcing[j] + self.step_jacobian(states[j], controls[j], dt).T @ rho[j + 1]
+            rho[j] = forcing[j] + rho[j + 1] @ jac[j]
         return rho
 
     # --- states and walls -------------------------------------------------------------------

@@ -14,7 +14,7 @@ from ergoloc.dynamics.unicycle import Unicycle
 DYNAMICS_NAMES = ("single_integrator", "double_integrator", "unicycle")
 
 
-def make_dynamics(name: str, dim: int = 2, u_max=1.0) -> ControlAffine:
+def make_dynamics(name: str, dim: int = 2, u_max=None) -> ControlAffine:
     """Build ``single_integrator``, ``double_integrator`` or ``unicycle``.
 
     Parameters
@@ -23,20 +23,22 @@ def make_dynamics(name: str, dim: int = 2, u_max=1.0) -> ControlAffine:
         One of :data:`DYNAMICS_NAMES`.
     dim : int
         Number of explored coordinates (2 or 3; the unicycle is planar).
-    u_max : float or array_like
-        Input bound, see the model classes.
+    u_max : float or array_like, optional
+        Input bound, see the model classes; ``None`` takes the model's
+        default (1 for the integrators, ``(1, 3)`` for the unicycle).
 
     Raises
     ------
     ValueError
         For an unknown name or a dimension the model does not support.
     """
+    kwargs = {} if u_max is None else {"u_max": u_max}
     if name == "single_integrator":
-        return SingleIntegrator(dim, u_max)
+        return SingleIntegrator(dim, **kwargs)
     if name == "double_integrator":
-        return DoubleIntegrator(dim, u_max)
+        return DoubleIntegrator(dim, **kwargs)
     if name == "unicycle":
         if dim != 2:
             raise ValueError(f"dim: the unicycle is planar, must be 2, got {dim}")
-        return Unicycle(u_max)
+        return Unicycle(**kwargs)
     raise ValueError(f"dynamics: must be one of {', '.join(DYNAMICS_NAMES)}, got {name!r}")

@@ -5,7 +5,8 @@ built on Sequential Action Control (Ansari and Murphey, T-RO 2016).  At each
 sampling time ``t_i`` with state ``x_i``:
 
 1. simulate ``x(t)`` over ``[t_i, t_i + T]`` under the default control
-   ``u_def`` (the previously applied plan shifted on by one step);
+   ``u_def`` (the previously applied plan shifted on by one step, ending
+   with the model's nominal control: zero for the integrators);
 2. form ``c_k`` from the past (window ``Delta t_E``) plus the simulated future;
 3. integrate the adjoint ``rho`` backward from ``rho(t_i + T) = 0`` with
    ``rho_dot = -(2q/T) sum_k Lambda_k (c_k - phi_k) dF_k/dx - (df/dx)^T rho``
@@ -59,7 +60,7 @@ from ergoloc.ergodic.metric import ergodic_metric
 from ergoloc.ergodic.statistics import TrajectoryStatistics
 
 COST_SCALINGS = ("elapsed", "normalized")
-DEFAULT_CONTROLS = ("shift", "zero")
+DEFAULT_CONTROLS = ("shift", "nominal")
 
 
 def _positive(name: str, value) -> float:
@@ -122,9 +123,10 @@ class ErgodicSAC:
     tau_window : (float, float), optional
         Range ``[start, stop]`` of ``tau - t_i`` in seconds searched in step 5;
         default the whole horizon.
-    default_control : {"shift", "zero"}
-        ``u_def``: the previous plan shifted on by one step (its last step
-        repeated), or zero.  Default ``"shift"``.
+    default_control : {"shift", "nominal"}
+        ``u_def``: the previous plan shifted on by one step, its new last step
+        set to the model's ``nominal_control``; or the nominal control on the
+        whole horizon.  Default ``"shift"``.
     cost_scaling : {"elapsed", "normalized"}
         See the module docstring.  Default ``"elapsed"``.
     """
@@ -187,6 +189,7 @@ class ErgodicSAC:
         self._barrier_scale = self.barrier_weight * self.dt
         self._fractions, self._durations = self._insertion_fractions()
         self._phik: np.ndarray | None = None
+        self._nominal = np.asarray(dynamics.nominal_control, dtype=float)
         self._clear(0.0)
 
     def _insertion_fractions(self) -> tuple[np.ndarray, np.ndarray]:
@@ -282,22 +285,25 @@ class ErgodicSAC:
         return arr
 
     # --- cost and adjoint -------------------------------------------------------------------
-    def _offset(self, phik: np.ndarray) -> tuple[np.ndarray, float]:
-        """``sum_past dt F_k - D phi_k`` and the scale ``s`` of the ergodic term."""
+    def _offset(self, phik: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """``sum_past dt F_k - D phi_k``, the weight ``q s`` of the ergodic term and the
+        weight ``w_b D sqrt(s) dt`` of the barrier samples."""
         total = self._stats.duration + self.horizon
-        scale = 1.0 if self.cost_scaling == "elapsed" else 1.0 / (total * total)
-        return self._stats.integral - total * phik, self.q * scale
+        root = 1.0 if self.cost_scaling == "elapsed" else 1.0 / total
+        return (self._stats.integral - total * phik, self.q * root * root,
+                self._barrier_scale * total * root)
 
-    def _cost(self, offset: np.ndarray, weight: float, pos: np.ndarray) -> np.ndarray:
+    def _cost(self, offset: np.ndarray, weight: float, barrier: float,
+              pos: np.ndarray) -> np.ndarray:
         """Cost of future positions ``pos`` of shape ``(..., N, v)``, shape ``(...)``."""
         s = offset + self.basis.weighted_sum(pos, self._step_weights)
         cost = weight * ((s * s) @ self.basis.lambda_k)
         if self.barrier_weight > 0:
             excess = pos - np.minimum(np.maximum(pos, self._inner_lower), self._inner_upper)
-            cost += self._barrier_scale * (excess * excess).sum(axis=(-1, -2))
+            cost += barrier * (excess * excess).sum(axis=(-1, -2))
         return cost
 
-    def _cost_and_forcing(self, offset, weight, states) -> tuple[float, np.ndarray]:
+    def _cost_and_forcing(self, offset, weight, barrier, states) -> tuple[float, np.ndarray]:
         """Cost of ``states[1:]`` and its direct gradients ``a_j`` (shape ``(N + 1, n)``)."""
         pos = states[1:, self._explore]
         s = offset + self.basis.weighted_sum(pos, self._step_weights)
@@ -306,8 +312,8 @@ class ErgodicSAC:
         grad = self.basis.series_gradient((2.0 * weight * self.dt) * ls, pos)
         if self.barrier_weight > 0:
             b, db = box_barrier(pos, self._inner_lower, self._inner_upper)
-            cost += self._barrier_scale * b.sum()
-            grad += self._barrier_scale * db
+            cost += barrier * b.sum()
+            grad += barrier * db
         forcing = np.zeros_like(states)
         forcing[1:, self._explore] = grad
         return float(cost), forcing
@@ -323,8 +329,8 @@ class ErgodicSAC:
             ``states[1:]`` are the predicted states at the ends of the steps.
         """
         xs = self._check_trajectory(states)
-        offset, weight = self._offset(self._target())
-        return float(self._cost(offset, weight, xs[1:, self._explore]))
+        offset, weight, barrier = self._offset(self._target())
+        return float(self._cost(offset, weight, barrier, xs[1:, self._explore]))
 
     def costate(self, states, controls) -> np.ndarray:
         """Adjoint ``rho_j = dJ/dx_j`` along a predicted trajectory, shape ``(N + 1, n)``.
@@ -339,8 +345,8 @@ class ErgodicSAC:
         us = np.asarray(controls, dtype=float)
         if us.shape != self._plan.shape:
             raise ValueError(f"controls: must have shape {self._plan.shape}, got {us.shape}")
-        offset, weight = self._offset(self._target())
-        _, forcing = self._cost_and_forcing(offset, weight, xs)
+        offset, weight, barrier = self._offset(self._target())
+        _, forcing = self._cost_and_forcing(offset, weight, barrier, xs)
         return self.dynamics.costate(xs, us, self.dt, forcing)
 
     def _check_trajectory(self, states) -> np.ndarray:
@@ -352,11 +358,11 @@ class ErgodicSAC:
 
     # --- Algorithm 1 ------------------------------------------------------------------------
     def _default_plan(self) -> np.ndarray:
-        if self.default_control == "zero":
-            return np.zeros_like(self._plan)
+        if self.default_control == "nominal":
+            return np.zeros_like(self._plan) + self._nominal
         u_def = np.empty_like(self._plan)
         u_def[:-1] = self._plan[1:]
-        u_def[-1] = self._plan[-1]
+        u_def[-1] = self._nominal
         return u_def
 
     def control(self, x) -> np.ndarray:
@@ -378,12 +384,12 @@ class ErgodicSAC:
         x = self._check_state(x)
         dyn, dt = self.dynamics, self.dt
         self._stats.add(x[self._explore], dt)
-        offset, weight = self._offset(phik)
+        offset, weight, barrier = self._offset(phik)
 
         # 1-3: default rollout, c_k of past and future, adjoint.
         u_def = self._default_plan()
         states = dyn.rollout(x, u_def, dt)
-        cost0, forcing = self._cost_and_forcing(offset, weight, states)
+        cost0, forcing = self._cost_and_forcing(offset, weight, barrier, states)
         rho = dyn.costate(states, u_def, dt, forcing)
 
         # 4: u_* = (g g^T + R)^-1 g (g.u_def + alpha_d) with g = h^T rho (Sherman-Morrison).
@@ -403,7 +409,7 @@ class ErgodicSAC:
         if slope < 0:
             trials = u_def + self._fractions[j][:, :, None] * (action - u_def)
             trial_states = dyn.rollout_batch(x, trials, dt)
-            trial_cost = self._cost(offset, weight, trial_states[:, 1:, self._explore])
+            trial_cost = self._cost(offset, weight, barrier, trial_states[:, 1:, self._explore])
             bound = cost0 + (self.armijo * slope) * self._durations[j]
             passed = np.flatnonzero(trial_cost <= bound)
             if passed.size:
