@@ -45,6 +45,14 @@ Steps of :meth:`ParticleFilter.update`:
    (particle, history entry) likelihood evaluations per update, but at least
    one sweep.
 
+Every Metropolis-Hastings move here uses delayed acceptance (Christen &
+Fox, 2005): a proposal is first screened with the likelihood of the contact
+readings only (``L_n = L_contact + L_free``; contacts are sparse, so this is
+cheap), and only survivors pay for the free-space readings, with acceptance
+``min(1, exp(L_free(theta') - L_free(theta)))``.  The two-stage product still
+satisfies detailed balance for ``pi_n``, so the target is unchanged; each
+particle caches both parts.
+
 **Recovery.**  ``P`` candidates are drawn from the mixture
 ``m = (1 - f) p_0 + f q`` (``f = proposal_fraction``, ``q`` the contact
 proposal of the latest contact in the history with uniform angle; ``f = 0``
@@ -244,7 +252,8 @@ class ParticleFilter:
         dict
             ``ess``, ``n_particles``, ``updates``, ``n_readings``,
             ``history_size``, ``resamples``, ``collapse_recoveries``,
-            ``mh_acceptance`` (random-walk, over the run), ``mh_last_acceptance``,
+            ``mh_proposed`` and ``mh_acceptance`` (random-walk moves, over the
+            run), ``mh_last_acceptance``,
             ``rw_scale``, ``contact_proposed``, ``contact_acceptance``,
             ``recovery_acceptance``, ``n_invalid`` (particles with non-finite
             history log-likelihood), ``history_ll_estimate`` (of the mean
@@ -264,7 +273,7 @@ class ParticleFilter:
             ess=self.ess, n_particles=self.n_particles, updates=c["updates"],
             n_readings=self._history.n_readings, history_size=len(self._history),
             resamples=c["resamples"], collapse_recoveries=c["collapse_recoveries"],
-            mh_acceptance=rate(c["rw_accepted"], c["rw_proposed"]),
+            mh_proposed=c["rw_proposed"], mh_acceptance=rate(c["rw_accepted"], c["rw_proposed"]),
             mh_last_acceptance=self._last_rw_acceptance, rw_scale=self._rw_scale,
             contact_proposed=c["contact_proposed"],
             contact_acceptance=rate(c["contact_accepted"], c["contact_proposed"]),
