@@ -159,3 +159,12 @@ def test_smoothed_targets_follow_platt():
 def test_sigmoid_needs_both_classes():
     with pytest.raises(ValueError, match="^y:"):
         fit_sigmoid([0.1, 0.2], [1, 1])
+
+
+def test_refit_on_degenerate_data_clears_the_svm():
+    model = SVMContactModel().fit(*blobs(400, 2, 10))
+    assert model.svc_ is not None and model.support_vectors_.shape[0] > 0
+    model.fit(np.random.default_rng(11).random((20, 2)), np.zeros(20))
+    assert model.svc_ is None and model.sigmoid_ is None
+    assert model.support_vectors_.shape == (0, 2) and model.n_train_ == 0
+    np.testing.assert_allclose(model.decision_function([[0.3, 0.3]]), np.log(1 / 21))

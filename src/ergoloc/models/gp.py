@@ -111,7 +111,7 @@ class GPContactModel(ContactModel):
         self.n_features_in_ = X.shape[1]
         self.n_samples_seen_ = int(y.size)
         self.n_contacts_seen_ = int(y.sum())
-        self.gpc_ = None
+        self.gpc_, self.n_train_ = None, 0
         if self.n_contacts_seen_ in (0, self.n_samples_seen_):
             self.background_ = background_rate(self.n_contacts_seen_, self.n_samples_seen_)
             return self

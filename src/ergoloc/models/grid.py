@@ -186,10 +186,12 @@ class GridModel:
 
     @property
     def scenario(self) -> str:
+        """Name of the scenario the model was learned in."""
         return self._scenario
 
     @property
     def learner(self) -> str:
+        """Name of the learner that produced the model (e.g. ``"svm"``)."""
         return self._learner
 
     @property
@@ -199,6 +201,7 @@ class GridModel:
 
     @property
     def format_version(self) -> int:
+        """Version of the file layout this object is saved with."""
         return FORMAT_VERSION
 
     def __repr__(self) -> str:

@@ -97,11 +97,14 @@ class SVMContactModel(ContactModel):
         Raw sample and contact counts of the last ``fit``.
     background_ : float or None
         Constant prediction for degenerate data; ``None`` when an SVM is fitted.
+    svc_ : sklearn.svm.SVC or None
+        The SVM fitted on the whole training set (``None`` for degenerate data).
     support_vectors_ : ndarray, shape (n_sv, v)
+        Empty for degenerate data.
     dual_coef_ : ndarray, shape (n_sv,)
         Signed dual coefficients ``alpha_i`` (positive for contacts).
     intercept_ : float
-    sigmoid_ : tuple of float
+    sigmoid_ : tuple of float or None
         Platt's ``(A, B)``.
     n_folds_ : int
         Folds used for the sigmoid (0 = in-sample decision values).
@@ -141,6 +144,10 @@ class SVMContactModel(ContactModel):
         self.n_contacts_seen_ = int(y.sum())
         if self.n_contacts_seen_ in (0, self.n_samples_seen_):
             self.background_ = background_rate(self.n_contacts_seen_, self.n_samples_seen_)
+            self.svc_ = self.sigmoid_ = None
+            self.n_folds_ = self.n_train_ = 0
+            self.support_vectors_, self.dual_coef_ = np.zeros((0, X.shape[1])), np.zeros(0)
+            self.intercept_ = 0.0
             return self
         self.background_ = None
         resolution = (np.sqrt(self.sigma2) / 5.0 if self.resolution is None
