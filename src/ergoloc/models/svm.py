@@ -97,6 +97,8 @@ class SVMContactModel(ContactModel):
         Raw sample and contact counts of the last ``fit``.
     background_ : float or None
         Constant prediction for degenerate data; ``None`` when an SVM is fitted.
+    gamma_ : float
+        ``1 / (2 sigma2)``.
     svc_ : sklearn.svm.SVC or None
         The SVM fitted on the whole training set (``None`` for degenerate data).
     support_vectors_ : ndarray, shape (n_sv, v)
@@ -142,6 +144,7 @@ class SVMContactModel(ContactModel):
         self.n_features_in_ = X.shape[1]
         self.n_samples_seen_ = int(y.size)
         self.n_contacts_seen_ = int(y.sum())
+        self.gamma_ = sigma2_to_gamma(self.sigma2)
         if self.n_contacts_seen_ in (0, self.n_samples_seen_):
             self.background_ = background_rate(self.n_contacts_seen_, self.n_samples_seen_)
             self.svc_ = self.sigmoid_ = None
@@ -156,7 +159,6 @@ class SVMContactModel(ContactModel):
         self.n_train_ = int(y_c.size)
         n_folds = min(self.cv, int(np.sum(y_c == 1)), int(np.sum(y_c == 0)))
         seed = int(rng.integers(2**31 - 1))
-        self.gamma_ = sigma2_to_gamma(self.sigma2)
         self.svc_ = self._svc().fit(X_c, y_c, sample_weight=w_c)
         if n_folds >= 2:
             decision = self._out_of_fold_decision(X_c, y_c, w_c, n_folds, seed)
@@ -171,7 +173,7 @@ class SVMContactModel(ContactModel):
         return self
 
     def _svc(self) -> SVC:
-        return SVC(kernel="rbf", gamma=sigma2_to_gamma(self.sigma2), C=self.C)
+        return SVC(kernel="rbf", gamma=self.gamma_, C=self.C)
 
     def _out_of_fold_decision(self, X: np.ndarray, y: np.ndarray, w: np.ndarray, n_folds: int,
                               seed: int) -> np.ndarray:
