@@ -2,9 +2,9 @@
 
 - :class:`ContactLikelihood`: p(y | theta, x) of a frozen model moved by g(theta).
 - :class:`ParticleFilter`: SE(2) particle filter with resample-move and
-  contact-set proposals (Bayes update, paper Eq. 11).
+  contact-set proposals (Bayes update, paper Eq. 9).
 - :func:`expected_information_density` / :func:`expected_information_grid`:
-  the expected information density of paper Lemma 1 (Eq. 7).
+  the expected information density of paper Lemma 1 (Eq. 5).
 
 Recommended import::
 

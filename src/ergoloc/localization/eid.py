@@ -2,23 +2,25 @@
 
 For a search-space point ``s`` and a pose ``theta`` the reading sees the
 model at ``s_bar = g(theta)^{-1} s``.  With ``Gamma(s_bar)`` the contact
-probability, the chain rule (paper Eq. 9-10) gives the Fisher information
+probability, the chain rule (paper Eq. 6-8) gives the Fisher information
 about theta of one reading at ``s``,
 
     I(s, theta) = J^T I(s_bar) J,   J = d(g(theta)^{-1} s) / d theta   (2 x 3),
     I(s_bar)    = dGamma/ds_bar^T Sigma^{-1} dGamma/ds_bar,
 
-and the EID of paper Eq. (7) (labelled ``target_eid``) is the D-optimality measure of its
+and the EID of paper Eq. 5 is the D-optimality measure of its
 expectation over the belief,
 
     M(s)   = E_theta[ J^T I(s_bar) J ]  (3 x 3),     phi(s) = det M(s).
 
 Choices made here (all documented parameters):
 
-- ``Gamma = p`` and, by default, ``Sigma`` is the Bernoulli variance
-  ``p (1 - p)`` of the binary reading, floored at ``variance_floor``; then
-  ``I(s_bar)`` is the Fisher information of a binary reading.  A constant
-  noise standard deviation ``sigma`` can be given instead.
+- ``Gamma = fp + (1 - fp - fn) p`` is the probability of a contact reading
+  with the sensor's noise rates (``Gamma = p`` by default) and, by default,
+  ``Sigma`` is its Bernoulli variance ``Gamma (1 - Gamma)``, floored at
+  ``variance_floor``; then ``I(s_bar)`` is the Fisher information of a
+  binary reading.  A constant noise standard deviation ``sigma`` can be
+  given instead.
 - The expectation is a Monte Carlo average over at most ``n_samples``
   particles, drawn by systematic resampling with the passed Generator (all
   particles with their weights when there are no more than ``n_samples``).
@@ -50,7 +52,7 @@ from ergoloc.localization.measurement import check_model, model_gradient
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.world.transform import inverse, inverse_jacobian
 
-_BLOCK = 1 << 15
+_BLOCK = 1 << 14
 
 
 def _belief_sample(particles, weights, n_samples: int, rng: np.random.Generator):
@@ -72,7 +74,8 @@ def _belief_sample(particles, weights, n_samples: int, rng: np.random.Generator)
 
 def expected_information_matrix(model, particles, weights, points, *, rng: np.random.Generator,
                                 n_samples: int = 100, sigma: float | None = None,
-                                variance_floor: float = 1e-2) -> np.ndarray:
+                                variance_floor: float = 1e-2, false_positive: float = 0.0,
+                                false_negative: float = 0.0) -> np.ndarray:
     """``M(s) = E_theta[J^T I(s_bar) J]`` at search-space points (paper Lemma 1).
 
     Parameters
@@ -91,9 +94,12 @@ def expected_information_matrix(model, particles, weights, points, *, rng: np.ra
         Largest number of particles in the Monte Carlo average.
     sigma : float, optional
         Constant reading noise standard deviation (> 0); default: Bernoulli
-        variance ``max(p (1 - p), variance_floor)``.
+        variance ``max(Gamma (1 - Gamma), variance_floor)``.
     variance_floor : float
         Floor of the Bernoulli variance, in (0, 0.25].
+    false_positive, false_negative : float
+        Sensor noise rates in [0, 1) with sum < 1, as in
+        :class:`~ergoloc.localization.likelihood.ContactLikelihood`.
 
     Returns
     -------
@@ -109,6 +115,11 @@ def expected_information_matrix(model, particles, weights, points, *, rng: np.ra
         raise ValueError(f"sigma: must be > 0, got {sigma}")
     if not 0.0 < variance_floor <= 0.25:
         raise ValueError(f"variance_floor: must be in (0, 0.25], got {variance_floor}")
+    if not (0.0 <= false_positive < 1.0 and 0.0 <= false_negative < 1.0
+            and false_positive + false_negative < 1.0):
+        raise ValueError(f"false_positive: noise rates must be in [0, 1) with a sum < 1, got "
+                         f"{false_positive} and {false_negative}")
+    gain = 1.0 - false_positive - false_negative
     theta, w = _belief_sample(particles, weights, n_samples, rng)
     centre = np.asarray(model.centre, dtype=float)
     out = np.zeros((pts.shape[0], 3, 3))
@@ -116,11 +127,16 @@ def expected_information_matrix(model, particles, weights, points, *, rng: np.ra
     for j in range(0, pts.shape[0], step):
         block = pts[j:j + step]
         p, grad = model_gradient(model, inverse(theta, block, centre))
+        gamma = np.clip(false_positive + gain * p, 0.0, 1.0)
         jac = inverse_jacobian(theta, block, centre)
-        g = np.einsum("snij,sni->snj", jac, grad)
-        var = sigma ** 2 if sigma is not None else np.maximum(p * (1.0 - p), variance_floor)
-        scale = w[:, None] / var
-        out[j:j + step] = np.einsum("sn,sni,snj->nij", scale, g, g)
+        g = gain * (jac[..., 0, :] * grad[..., 0:1] + jac[..., 1, :] * grad[..., 1:2])
+        var = (sigma ** 2 if sigma is not None
+               else np.maximum(gamma * (1.0 - gamma), variance_floor))
+        weighted = g * (w[:, None] / var)[..., None]
+        for a in range(3):
+            for b in range(a, 3):
+                out[j:j + step, a, b] = out[j:j + step, b, a] = np.einsum(
+                    "sn,sn->n", weighted[..., a], g[..., b])
     return out
 
 
@@ -164,8 +180,9 @@ def information_density_from_matrix(matrix, regularization: float = 1e-2) -> np.
 def expected_information_density(model, particles, weights, points, *,
                                  rng: np.random.Generator, n_samples: int = 100,
                                  regularization: float = 1e-2, sigma: float | None = None,
-                                 variance_floor: float = 1e-2) -> np.ndarray:
-    """EID ``phi(s)`` of paper Eq. (7) at search-space points, normalized to mean 1.
+                                 variance_floor: float = 1e-2, false_positive: float = 0.0,
+                                 false_negative: float = 0.0) -> np.ndarray:
+    """EID ``phi(s)`` of paper Eq. 5 at search-space points, normalized to mean 1.
 
     Parameters are those of :func:`expected_information_matrix` and
     :func:`information_density_from_matrix`.
@@ -177,7 +194,9 @@ def expected_information_density(model, particles, weights, points, *,
     """
     m = expected_information_matrix(model, particles, weights, points, rng=rng,
                                     n_samples=n_samples, sigma=sigma,
-                                    variance_floor=variance_floor)
+                                    variance_floor=variance_floor,
+                                    false_positive=false_positive,
+                                    false_negative=false_negative)
     return information_density_from_matrix(m, regularization)
 
 

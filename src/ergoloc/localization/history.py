@@ -1,7 +1,7 @@
 """Compact store of a reading history for static-parameter filtering.
 
 theta is static, so the posterior after ``n`` readings is the prior times
-the likelihood of the whole history (paper Eq. 11 applied ``n`` times):
+the likelihood of the whole history (paper Eq. 9 applied ``n`` times):
 
     log p(theta | y_1..n) = log p_0(theta) + sum_n log p(y_n | theta, x_n) + const.
 

@@ -13,9 +13,7 @@ the model domain ``p = 0`` (free space), so ``P(y = 1) = fp`` there.  So
 that one reading can never rule a pose out completely (a learned model is
 never exactly right), the probability of the observed reading is clipped
 to ``[eps, 1 - eps]``; a reading at the floor ``log(eps)`` is "impossible"
-for that pose.  This is the likelihood of the Bayes update of paper
-Eq. (11) (labelled ``bayes_update`` in the source; Eq. 9 when only
-labelled equations are counted).
+for that pose.  This is the likelihood of the Bayes update of paper Eq. 9.
 
 A reading history is summed as ``sum_n c_n log p(y_n | theta, x_n)`` with
 optional integer multiplicities ``c_n`` (see
@@ -79,7 +77,7 @@ class ContactLikelihood:
     """
 
     def __init__(self, model, false_positive: float = 0.0, false_negative: float = 0.0,
-                 eps: float = 1e-3, max_block: int = 1 << 15):
+                 eps: float = 1e-3, max_block: int = 1 << 14):
         check_model(model)
         if not 0.0 <= false_positive < 1.0:
             raise ValueError(f"false_positive: must be in [0, 1), got {false_positive}")

@@ -68,7 +68,8 @@ def inside_domain(model, points) -> np.ndarray:
     """
     lo = np.asarray(model.lower, dtype=float)
     hi = np.asarray(model.upper, dtype=float)
-    return np.all((points >= lo) & (points <= hi), axis=-1)
+    x, y = points[..., 0], points[..., 1]
+    return (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1])
 
 
 def model_probability(model, points) -> np.ndarray:

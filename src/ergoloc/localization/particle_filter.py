@@ -1,10 +1,10 @@
-"""SE(2) particle filter for a static environment pose (paper Sec. VI-B, Eq. 11).
+"""SE(2) particle filter for a static environment pose (paper Sec. VI-B, Eq. 9).
 
 The belief over ``theta = (t_x, t_y, phi)`` (convention of
 :mod:`ergoloc.world.transform`) is a set of particles with log-weights.
 Each batch of readings multiplies the weights by ``p(y | theta, x)``
 (:class:`~ergoloc.localization.likelihood.ContactLikelihood`), the Bayes
-update of paper Eq. (11) starting from a uniform prior over a box
+update of paper Eq. 9 starting from a uniform prior over a box
 (:class:`~ergoloc.localization.prior.BoxPrior`).  Because theta is static,
 the target after ``n`` readings is known in closed form,
 

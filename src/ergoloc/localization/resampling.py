@@ -1,7 +1,7 @@
 """Importance weights: normalization, effective sample size, systematic resampling.
 
 A particle set ``{theta_i, w_i}`` approximates the belief p(theta) of paper
-Eq. (11).  Weights are kept as log-weights ``l_i`` and normalized with the
+Eq. 9.  Weights are kept as log-weights ``l_i`` and normalized with the
 log-sum-exp shift, ``w_i = exp(l_i - max l) / sum_j exp(l_j - max l)``.
 The effective sample size is ``ESS = 1 / sum_i w_i^2`` (between 1 and P).
 Systematic resampling draws one uniform ``u ~ U[0, 1)`` and selects the

@@ -1,0 +1,207 @@
+import numpy as np
+import pytest
+
+from ergoloc.grids import cell_volume, grid_points
+from ergoloc.localization.eid import (
+    expected_information_density,
+    expected_information_grid,
+    expected_information_matrix,
+    information_density_from_matrix,
+)
+from ergoloc.localization.synthetic import SmoothDiscsModel
+from ergoloc.world.transform import inverse
+
+
+class LinearModel:
+    """p(s_bar) = a + b . s_bar on [0, 1]^2 (kept inside (0, 1) there)."""
+
+    lower, upper, centre = np.zeros(2), np.ones(2), np.full(2, 0.5)
+
+    def __init__(self, a=0.2, b=(0.3, 0.4)):
+        self.a, self.b = a, np.asarray(b, dtype=float)
+
+    def contact_likelihood(self, points):
+        return self.a + np.asarray(points) @ self.b
+
+    def contact_likelihood_gradient(self, points):
+        return np.tile(self.b, (len(points), 1))
+
+
+def fd_information(model, theta, points, var_fn, h=1e-6):
+    """J^T I J from a finite-difference gradient of Gamma(g(theta)^{-1} s) w.r.t. theta."""
+    def gamma(th):
+        return model.contact_likelihood(inverse(th, points, model.centre))
+
+    grad = np.empty((len(points), 3))
+    for k in range(3):
+        e = np.zeros(3)
+        e[k] = h
+        grad[:, k] = (gamma(theta + e) - gamma(theta - e)) / (2 * h)
+    var = var_fn(gamma(theta))
+    return grad[:, :, None] * grad[:, None, :] / var[:, None, None]
+
+
+POINTS = np.array([[0.45, 0.5], [0.6, 0.35], [0.3, 0.62], [0.52, 0.55]])
+THETA = np.array([0.5, 0.48, 0.7])
+
+
+def test_single_particle_matches_finite_differences_bernoulli():
+    model = LinearModel()
+    m = expected_information_matrix(model, THETA[None], [1.0], POINTS,
+                                    rng=np.random.default_rng(0), variance_floor=1e-2)
+    ref = fd_information(model, THETA, POINTS, lambda p: np.maximum(p * (1 - p), 1e-2))
+    np.testing.assert_allclose(m, ref, rtol=1e-6, atol=1e-9)
+    assert np.all(np.linalg.matrix_rank(m, tol=1e-9 * np.abs(m).max()) == 1)
+
+
+def test_constant_sigma_and_floor():
+    model = LinearModel()
+    m = expected_information_matrix(model, THETA[None], [1.0], POINTS,
+                                    rng=np.random.default_rng(0), sigma=0.3)
+    ref = fd_information(model, THETA, POINTS, lambda p: np.full_like(p, 0.09))
+    np.testing.assert_allclose(m, ref, rtol=1e-6, atol=1e-9)
+    floored = expected_information_matrix(model, THETA[None], [1.0], POINTS,
+                                          rng=np.random.default_rng(0), variance_floor=0.25)
+    ref = fd_information(model, THETA, POINTS, lambda p: np.full_like(p, 0.25))
+    np.testing.assert_allclose(floored, ref, rtol=1e-6, atol=1e-9)
+
+
+def test_noise_rates_scale_the_gradient_and_shift_the_variance():
+    model = LinearModel()
+    fp, fn = 0.05, 0.15
+    m = expected_information_matrix(model, THETA[None], [1.0], POINTS,
+                                    rng=np.random.default_rng(0), false_positive=fp,
+                                    false_negative=fn)
+
+    class Noisy(LinearModel):
+        def contact_likelihood(self, points):
+            return fp + (1 - fp - fn) * super().contact_likelihood(points)
+
+    ref = fd_information(Noisy(), THETA, POINTS, lambda g: np.maximum(g * (1 - g), 1e-2))
+    np.testing.assert_allclose(m, ref, rtol=1e-6, atol=1e-9)
+
+
+def test_weighted_particles_average_the_information():
+    model = LinearModel()
+    theta = np.array([THETA, [0.55, 0.5, -1.2]])
+    m = expected_information_matrix(model, theta, [3.0, 1.0], POINTS,
+                                    rng=np.random.default_rng(0), sigma=1.0)
+    parts = [fd_information(model, th, POINTS, np.ones_like) for th in theta]
+    np.testing.assert_allclose(m, 0.75 * parts[0] + 0.25 * parts[1], rtol=1e-6, atol=1e-9)
+
+
+def test_rank_one_degeneracy_gives_the_trace_criterion():
+    model = LinearModel()
+    m = expected_information_matrix(model, THETA[None], [1.0], POINTS,
+                                    rng=np.random.default_rng(0))
+    assert np.allclose(np.linalg.det(m), 0.0, atol=1e-12)
+    reg = 1e-2
+    density = information_density_from_matrix(m, regularization=reg)
+    assert np.all(np.isfinite(density)) and np.all(density > 0)
+    assert density.mean() == pytest.approx(1.0)
+    tr3 = np.trace(m, axis1=1, axis2=2) ** 3
+    np.testing.assert_allclose(density, tr3 / tr3.mean(), rtol=1e-9)
+
+
+def test_well_conditioned_matrix_gives_nearly_the_determinant():
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=(6, 3, 3))
+    m = a @ np.transpose(a, (0, 2, 1)) + np.eye(3)
+    det = np.linalg.det(m)
+    density = information_density_from_matrix(m, regularization=1e-4)
+    np.testing.assert_allclose(density, det / det.mean(), rtol=1e-2)
+
+
+def test_zero_gradient_model_gives_uniform_density():
+    flat = LinearModel(a=0.5, b=(0.0, 0.0))
+    pts = np.random.default_rng(2).random((30, 2))
+    density = expected_information_density(flat, THETA[None], [1.0], pts,
+                                           rng=np.random.default_rng(0))
+    np.testing.assert_array_equal(density, np.ones(30))
+
+
+def test_points_outside_the_moved_model_carry_no_information():
+    model = LinearModel()
+    pts = np.array([[0.5, 0.5], [5.0, 5.0]])
+    m = expected_information_matrix(model, THETA[None], [1.0], pts, rng=np.random.default_rng(0))
+    assert np.all(m[1] == 0) and np.trace(m[0]) > 0
+    far = expected_information_density(model, THETA[None], [1.0], pts[1:] + [1.0, 0.0],
+                                       rng=np.random.default_rng(0))
+    np.testing.assert_array_equal(far, [1.0])
+
+
+def test_non_finite_matrices_are_treated_as_zero():
+    m = np.zeros((3, 3, 3))
+    m[0] = np.eye(3)
+    m[1] = np.nan
+    density = information_density_from_matrix(m)
+    assert np.all(np.isfinite(density)) and density[1] == 0 and density[2] == 0
+    assert density.mean() == pytest.approx(1.0)
+
+
+@pytest.fixture(scope="module")
+def discs():
+    return SmoothDiscsModel([[0.3, 0.35], [0.68, 0.62]], [0.16, 0.1], 0.03, shape=(16, 16))
+
+
+def test_grid_density_integrates_to_one(discs):
+    rng = np.random.default_rng(3)
+    particles = np.column_stack([0.55 + 0.05 * rng.normal(size=(50, 2)),
+                                 0.3 + 0.2 * rng.normal(size=50)])
+    lower, upper, shape = [0.0, 0.0], [1.2, 1.0], (20, 24)
+    grid = expected_information_grid(discs, particles, np.ones(50), lower, upper, shape,
+                                     rng=np.random.default_rng(0))
+    assert grid.shape == shape and np.all(np.isfinite(grid)) and np.all(grid >= 0)
+    assert grid.sum() * cell_volume(lower, upper, shape) == pytest.approx(1.0)
+    pts = grid_points(lower, upper, shape)
+    flat = expected_information_density(discs, particles, np.ones(50), pts,
+                                        rng=np.random.default_rng(0))
+    np.testing.assert_allclose(grid.reshape(-1), flat / 1.2)
+    # Information lies on the moved disc edges: a point deep in free space has almost none.
+    far = np.argmin(np.abs(pts - [1.15, 0.05]).sum(axis=1))
+    assert grid.reshape(-1)[far] < 1e-3 * grid.max()
+
+
+def test_subsampling_uses_the_generator(discs):
+    rng = np.random.default_rng(4)
+    particles = np.column_stack([rng.random((300, 2)), rng.uniform(-np.pi, np.pi, 300)])
+    w = rng.random(300)
+    pts = rng.random((40, 2))
+
+    def density(seed, n):
+        return expected_information_density(discs, particles, w, pts,
+                                            rng=np.random.default_rng(seed), n_samples=n)
+
+    np.testing.assert_array_equal(density(0, 50), density(0, 50))
+    assert not np.allclose(density(0, 50), density(1, 50))
+    # No more particles than n_samples: exact weighted average, no random draws.
+    gen = np.random.default_rng(5)
+    state = gen.bit_generator.state
+    exact = expected_information_density(discs, particles, w, pts, rng=gen, n_samples=300)
+    assert gen.bit_generator.state == state
+    np.testing.assert_array_equal(exact, density(1, 300))
+
+
+@pytest.mark.parametrize("kwargs,field", [
+    (dict(n_samples=0), "n_samples"),
+    (dict(sigma=0.0), "sigma"),
+    (dict(variance_floor=0.3), "variance_floor"),
+    (dict(regularization=0.0), "regularization"),
+    (dict(false_positive=0.5, false_negative=0.5), "false_positive"),
+])
+def test_bad_parameters(kwargs, field):
+    with pytest.raises(ValueError, match=f"^{field}:"):
+        expected_information_density(LinearModel(), THETA[None], [1.0], POINTS,
+                                     rng=np.random.default_rng(0), **kwargs)
+
+
+def test_bad_inputs():
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="^particles:"):
+        expected_information_matrix(LinearModel(), THETA, [1.0], POINTS, rng=rng)
+    with pytest.raises(ValueError, match="^weights:"):
+        expected_information_matrix(LinearModel(), THETA[None], [0.0], POINTS, rng=rng)
+    with pytest.raises(ValueError, match="^points:"):
+        expected_information_matrix(LinearModel(), THETA[None], [1.0], POINTS[:, :1], rng=rng)
+    with pytest.raises(ValueError, match="^matrix:"):
+        information_density_from_matrix(np.zeros((2, 2, 2)))
