@@ -1,0 +1,322 @@
+"""Real-time robot loop shared by the hardware adapters (paper Sec. VIII).
+
+:class:`RealtimeRobot` implements :class:`ergoloc.world.robot.Robot` on top of
+a :class:`Transport` (a Sphero over Bluetooth, a ROS robot over rosbridge):
+
+- ``step(u, duration)`` turns the double-integrator acceleration ``u`` into
+  a velocity command (:class:`~ergoloc.world.physics.drive.VelocityCommand`),
+  sends it once, then paces itself on a monotonic clock until ``duration``
+  has elapsed.  Meanwhile it polls the transport at ``poll_hz``: new poses
+  feed an alpha-beta filter (the state estimate, as in the simulation) and
+  collision events are latched.
+- Sensor samples are taken on the grid ``k / rate_hz`` seconds after reset:
+  reading 1 if a collision event arrived since the previous sample, the
+  position is the filtered pose.
+- The safety rules of :mod:`~ergoloc.world.hardware.safety` apply at every
+  poll; on a violation the robot is stopped and
+  :class:`~ergoloc.world.robot.RobotError` raised.  Everything recorded up to
+  then stays available from :meth:`RealtimeRobot.recorded`.
+
+Positions and velocities are in domain units; the transport converts to and
+from its own units.
+
+Recommended import::
+
+    from ergoloc.world.hardware.realtime import RealtimeRobot, Transport
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from ergoloc.world.hardware.safety import (
+    Clock,
+    PoseWatchdog,
+    SafetyConfig,
+    SystemClock,
+    as_safety_config,
+    stop_and_raise,
+)
+from ergoloc.world.physics.drive import VelocityCommand
+from ergoloc.world.physics.tracker import AlphaBetaFilter
+from ergoloc.world.robot import Observation, RobotError
+
+_EPS_T = 1e-9
+
+
+@runtime_checkable
+class Transport(Protocol):
+    """What a hardware link provides to :class:`RealtimeRobot`.
+
+    Attributes
+    ----------
+    name : str
+        Short name used in error messages.
+    """
+
+    name: str
+
+    def open(self) -> None:
+        """Connect (idempotent); raise on failure."""
+        ...
+
+    def connected(self) -> bool:
+        """Whether the link is up."""
+        ...
+
+    def send_velocity(self, v: np.ndarray) -> None:
+        """Command planar velocity ``v`` (2,) in domain units / s."""
+        ...
+
+    def stop(self) -> None:
+        """Command zero velocity."""
+        ...
+
+    def pose(self) -> tuple[int, np.ndarray] | None:
+        """Latest ``(seq, position (2,))`` in domain units; ``seq`` changes per pose."""
+        ...
+
+    def take_collisions(self) -> int:
+        """Number of collision events since the previous call."""
+        ...
+
+    def close(self) -> None:
+        """Release the link."""
+        ...
+
+
+_FIELDS = ("t", "position", "velocity", "reading", "command_velocity", "pose_age")
+
+
+class RealtimeRobot:
+    """Paced, guarded robot loop over a :class:`Transport`.
+
+    Parameters
+    ----------
+    transport : Transport
+    rate_hz : float
+        Contact-sensor sample rate (Hz), > 0.
+    u_max : float
+        Bound on ``|u_i|`` (domain units / s^2).
+    max_speed : float
+        Top commanded speed (domain units / s).
+    command_mode : {"integrate", "feedback"}
+    safety : SafetyConfig or mapping, optional
+    poll_hz : float
+        How often the transport is polled within a step (Hz), >= rate_hz.
+    clock : Clock, optional
+        Defaults to the system's monotonic clock.
+    alpha, beta : float
+        Alpha-beta filter gains for the state estimate.
+    """
+
+    def __init__(
+        self,
+        transport: Transport,
+        rate_hz: float = 20.0,
+        u_max: float = 1.0,
+        max_speed: float = 0.5,
+        command_mode: str = "integrate",
+        safety: SafetyConfig | Mapping | None = None,
+        poll_hz: float = 100.0,
+        clock: Clock | None = None,
+        alpha: float = 0.5,
+        beta: float | None = None,
+    ):
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"rate_hz: must be > 0, got {rate_hz}")
+        if not (math.isfinite(poll_hz) and poll_hz >= rate_hz):
+            raise ValueError(f"poll_hz: must be >= rate_hz={rate_hz}, got {poll_hz}")
+        self.safety = as_safety_config(safety)
+        self.transport = transport
+        self.rate_hz = float(rate_hz)
+        self.poll_period = 1.0 / float(poll_hz)
+        self.clock = clock or SystemClock()
+        self.command = VelocityCommand(max_speed, u_max, command_mode)
+        self.filter = AlphaBetaFilter(alpha, beta)
+        self.watchdog = PoseWatchdog(self.safety.pose_timeout)
+        self._t0: float | None = None
+        self._next_sample = 1
+        self._events = 0
+        self._v_cmd = np.zeros(2)
+        self._failure: str | None = None
+        self._log: dict[str, list] = {k: [] for k in _FIELDS}
+
+    @property
+    def name(self) -> str:
+        """The transport's name."""
+        return self.transport.name
+
+    # --------------------------------------------------------------- safety
+    def _fail(self, reason: str):
+        self._failure = reason
+        stop_and_raise(self.name, reason, self.transport.stop)
+
+    def _call(self, what: str, fn, *args):
+        try:
+            return fn(*args)
+        except (RobotError, ImportError):
+            raise
+        except Exception as err:  # any transport failure stops the robot
+            self._fail(f"lost connection ({what}: {type(err).__name__}: {err})")
+
+    def _poll(self, now: float) -> None:
+        """Check the link, take a new pose and the collision events."""
+        if not self._call("connection check", self.transport.connected):
+            self._fail("lost connection")
+        got = self._call("pose", self.transport.pose)
+        if got is not None and self.watchdog.feed(got[0], now):
+            self.filter.update(now - self._t0, np.asarray(got[1], dtype=float))
+        if self.watchdog.stale(now):
+            self._fail(
+                f"stale pose: none for {self.watchdog.age(now):.3f} s "
+                f"(pose_timeout={self.safety.pose_timeout} s)"
+            )
+        self._events += int(self._call("collisions", self.transport.take_collisions))
+
+    # ------------------------------------------------------------ protocol
+    def reset(self, seed: int | None = None) -> Observation:
+        """Connect, stop, wait for a first pose and start the clock at t = 0.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Ignored (a real robot has no seed); accepted for the protocol.
+        """
+        del seed
+        self._failure = None
+        self._call("connect", self.transport.open)
+        self._call("stop", self.transport.stop)
+        self.watchdog.reset()
+        start = self.clock.monotonic()
+        while True:
+            now = self.clock.monotonic()
+            if not self._call("connection check", self.transport.connected):
+                self._fail("lost connection while waiting for the first pose")
+            got = self._call("pose", self.transport.pose)
+            if got is not None:
+                self.watchdog.feed(got[0], now)
+                break
+            if now - start > self.safety.connect_timeout:
+                self._fail(f"no pose within connect_timeout={self.safety.connect_timeout} s")
+            self.clock.sleep(self.poll_period)
+        self._call("collisions", self.transport.take_collisions)
+        self._t0 = now
+        p = np.asarray(got[1], dtype=float).copy()
+        self.filter.reset(0.0, p)
+        self.command.reset()
+        self._v_cmd = np.zeros(2)
+        self._next_sample = 1
+        self._events = 0
+        self._log = {k: [] for k in _FIELDS}
+        return Observation(t=0.0, state=np.r_[p, 0.0, 0.0], position=p)
+
+    def _sample(self, t: float, now: float, out: dict) -> None:
+        p = self.filter.position.copy()
+        y = int(self._events > 0)
+        self._events = 0
+        log = self._log
+        log["t"].append(t)
+        log["position"].append(p)
+        log["velocity"].append(self.filter.velocity.copy())
+        log["reading"].append(y)
+        log["command_velocity"].append(self._v_cmd.copy())
+        log["pose_age"].append(self.watchdog.age(now))
+        out["t"].append(t)
+        out["p"].append(p)
+        out["y"].append(y)
+
+    def step(self, u, duration: float) -> Observation:
+        """Send the command for ``u`` and wait ``duration`` seconds, sampling.
+
+        Parameters
+        ----------
+        u : array_like, shape (2,)
+            Double-integrator acceleration (domain units / s^2).
+        duration : float
+            Seconds (> 0), measured on the clock from the call.
+
+        Returns
+        -------
+        Observation
+
+        Raises
+        ------
+        RobotError
+            After stopping the robot, on a lost connection, a stale pose or a
+            step overrunning by more than ``step_timeout``.
+        """
+        if self._t0 is None:
+            raise ValueError("reset: call reset() before step()")
+        if self._failure is not None:
+            raise RobotError(f"{self.name}: stopped after an earlier error ({self._failure})")
+        duration = float(duration)
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration: must be > 0, got {duration}")
+        t_end = self.clock.monotonic() + duration
+        v_d = self.command.update(u, duration, self.filter.velocity)
+        self._v_cmd = v_d
+        self._call("command", self.transport.send_velocity, v_d)
+        sample_period = 1.0 / self.rate_hz
+        out: dict[str, list] = {"t": [], "p": [], "y": []}
+        while True:
+            now = self.clock.monotonic()
+            self._poll(now)
+            while self._t0 + self._next_sample * sample_period <= now + _EPS_T:
+                self._sample(self._next_sample * sample_period, now, out)
+                self._next_sample += 1
+            if now >= t_end - _EPS_T:
+                break
+            next_sample = self._t0 + self._next_sample * sample_period
+            wake = min(t_end, next_sample, now + self.poll_period)
+            self.clock.sleep(wake - now)
+        if now - t_end > self.safety.step_timeout:
+            self._fail(
+                f"timeout: step overran its {duration} s by {now - t_end:.3f} s "
+                f"(step_timeout={self.safety.step_timeout} s)"
+            )
+        p = self.filter.position.copy()
+        return Observation(
+            t=now - self._t0,
+            state=np.r_[p, self.filter.velocity],
+            position=p,
+            sample_t=np.asarray(out["t"], dtype=float),
+            sample_positions=np.asarray(out["p"], dtype=float).reshape(-1, 2),
+            sample_readings=np.asarray(out["y"], dtype=int),
+        )
+
+    def close(self) -> None:
+        """Stop the robot and release the transport.
+
+        A stop that fails because the link is already gone is not an error
+        here: there is nothing left to stop through it.
+        """
+        try:
+            self.transport.stop()
+        except Exception:  # the link may already be down
+            pass
+        self.transport.close()
+
+    def recorded(self) -> dict[str, np.ndarray]:
+        """Samples recorded since reset, also after a :class:`RobotError`.
+
+        Returns
+        -------
+        dict of ndarray
+            ``t`` (k,), ``position`` (k, 2), ``velocity`` (k, 2) estimates,
+            ``reading`` (k,), ``command_velocity`` (k, 2) and ``pose_age``
+            (k,) seconds since the last new pose; domain units.
+        """
+        log = self._log
+        return {
+            "t": np.asarray(log["t"], dtype=float),
+            "position": np.asarray(log["position"], dtype=float).reshape(-1, 2),
+            "velocity": np.asarray(log["velocity"], dtype=float).reshape(-1, 2),
+            "reading": np.asarray(log["reading"], dtype=int),
+            "command_velocity": np.asarray(log["command_velocity"], dtype=float).reshape(-1, 2),
+            "pose_age": np.asarray(log["pose_age"], dtype=float),
+        }
