@@ -18,7 +18,7 @@ Steps of :meth:`ParticleFilter.update`:
 1. **Weight** by the new readings (log-weights, shifted so the largest is 0).
 2. **Collapse check.**  If some new reading has probability at the clip floor
    ``eps`` under *every* particle, or no particle has a finite weight, the
-   particle set contradicts the data: **recovery** (below) replaces step 3-4.
+   particle set contradicts the data: **recovery** (below) replaces steps 3-5.
 3. **Resample** systematically when ``ESS < resample_threshold * P``.
 4. **Contact-set moves** (after a reading ``y = 1``, Koval et al.'s manifold
    idea): a random ``proposal_fraction`` of the particles each propose a
@@ -41,9 +41,9 @@ Steps of :meth:`ParticleFilter.update`:
    covariance (so the step shrinks as the belief concentrates, down to
    ``jitter_floor``) and ``s`` adapted towards an acceptance rate of
    0.15-0.45; acceptance ``min(1, pi_n(theta') / pi_n(theta))`` uses the
-   whole history.  The sweeps are bounded: at most ``mh_budget``
-   (particle, history entry) likelihood evaluations per update, but at least
-   one sweep.
+   whole history.  The sweeps are bounded: as many of the ``mh_steps`` as fit
+   in ``mh_budget`` (particle, history entry) likelihood evaluations, but at
+   least one (unless ``mh_steps = 0``).
 
 Every Metropolis-Hastings move here uses delayed acceptance (Christen &
 Fox, 2005): a proposal is first screened with the likelihood of the contact
@@ -60,12 +60,14 @@ before any contact), whose density is known, and each gets the importance
 weight ``w = p_0 exp(L_n) / m``.  If no current particle has a finite
 weight the candidates replace the set with these weights.  Otherwise the set
 is (resampled if needed and) moved by one independence Metropolis-Hastings
-sweep with acceptance ``min(1, w(candidate) / w(current))``, so a good
-current particle is never thrown away for a worse candidate, followed by
-the random-walk sweeps of step 5.  ``diagnostics()["collapse_recoveries"]``
-counts recoveries.  With ``false_positive >= eps`` (and likewise
-``false_negative``) no reading is ever at the floor, so only non-finite
-weights trigger recovery.
+sweep, particle ``i`` proposing candidate ``i`` with acceptance
+``min(1, w(candidate) / w(current))`` (delayed as above), so a good current
+particle is never thrown away for a worse candidate; the random-walk sweeps
+of step 5 follow.  ``diagnostics()["collapse_recoveries"]`` counts
+recoveries and ``recovery_acceptance`` the share of candidates taken.  With
+``false_positive > eps`` no contact reading is ever at the floor (likewise
+``false_negative`` for free readings), so such readings trigger recovery
+only through non-finite weights (a model returning NaN).
 
 Recommended import::
 
@@ -125,7 +127,8 @@ class ParticleFilter:
         exact positions); default 1/400 of the model domain's shorter side.
     mh_budget : int
         Most (particle, history entry) likelihood evaluations spent on
-        random-walk sweeps per update (>= 1); at least one sweep is made.
+        random-walk sweeps per resample (>= 1); at least one sweep is made
+        when ``mh_steps >= 1``.
     """
 
     def __init__(self, likelihood: ContactLikelihood, prior_lower, prior_upper,
@@ -220,10 +223,6 @@ class ParticleFilter:
     def best_particle(self) -> np.ndarray:
         """The particle of highest posterior ``p_0 exp(L_n)``, shape (3,)."""
         return self._particles[int(np.argmax(self._hist_ll))].copy()
-
-    @property
-    def _hist_ll(self) -> np.ndarray:
-        return self._ll_contact + self._ll_free
 
     def history_log_likelihood(self, theta, readings: bool | None = None) -> np.ndarray:
         """``L_n(theta)``: log-likelihood of the stored history.
@@ -324,6 +323,11 @@ class ParticleFilter:
             self._random_walk_moves()
 
     # -------------------------------------------------------------- internals
+    @property
+    def _hist_ll(self) -> np.ndarray:
+        """Cached ``L_n`` of every particle, shape (P,)."""
+        return self._ll_contact + self._ll_free
+
     def _target(self, theta: np.ndarray, readings: bool, where=None) -> np.ndarray:
         """Contact (``readings=True``) or free-space part of ``L_n``; ``-inf`` outside the
         prior box or where ``where`` is False; shape (M,)."""
