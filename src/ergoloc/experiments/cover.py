@@ -57,7 +57,10 @@ def mixture_density(points) -> np.ndarray:
 
 
 def example_density(lower=(0.0, 0.0), upper=(1.0, 1.0), shape=EXAMPLE_SHAPE) -> np.ndarray:
-    """The example mixture sampled at the cell centres of a 2-D box, image convention."""
+    """The example mixture sampled at the cell centres of a 2-D box, image convention.
+
+    The mixture is defined in absolute coordinates (its mass lies in ``[0, 1]^2``).
+    """
     return mixture_density(grid_points(lower, upper, shape)).reshape(shape)
 
 
@@ -179,7 +182,8 @@ def run_cover(out, density=None, lower=None, upper=None, dynamics: str = "double
         Run directory to create (must not exist, or be empty).
     density : array_like, optional
         Gridded target, shape ``(ny, nx)`` or ``(nz, ny, nx)`` (image
-        convention, cell-centred, non-negative); default the example mixture.
+        convention, cell-centred, non-negative); default the example mixture
+        sampled on the (2-D) box.
     lower, upper : array_like, shape (v,), optional
         Box; default the unit box of the density's dimension.
     dynamics : str
@@ -212,11 +216,19 @@ def run_cover(out, density=None, lower=None, upper=None, dynamics: str = "double
     ValueError
         For any invalid input, before anything is written.
     """
-    dens = example_density() if density is None else check_density(density)
-    dim = dens.ndim
+    if density is None:
+        dim = 2 if lower is None else np.asarray(lower, dtype=float).size
+        if dim != 2:
+            raise ValueError(f"density: the built-in example is 2-D, the box is {dim}-D; "
+                             "pass a density")
+    else:
+        dens = check_density(density)
+        dim = dens.ndim
     lo = np.zeros(dim) if lower is None else _vector("lower", lower, dim)
     hi = np.ones(dim) if upper is None else _vector("upper", upper, dim)
     lo, hi = as_box(lo, hi)
+    if density is None:
+        dens = example_density(lo, hi)
     dt = _positive("dt", dt)
     duration = _positive("duration", duration)
     if duration < dt:
