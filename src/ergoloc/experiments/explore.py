@@ -1,0 +1,307 @@
+"""Stage 1: ergodic exploration that builds the measurement model (paper Algorithm 2).
+
+The robot starts with a uniform target on the domain P (Sec. V-A).  Every
+``refit_period`` seconds the learner is refit on all readings so far and the
+target becomes the *exploration target*
+
+    phi(s) = (1 - w) p(y=1|s) / int_P p(y=1|s') ds'  +  w / |P|,
+
+the normalized contact likelihood mixed with the uniform density with the
+exploration floor ``w = explore.uniform_weight``.  With ``w = 0`` (the
+paper's target taken literally) the robot keeps circling the objects it found
+first, because the background likelihood is nearly zero; the floor keeps
+unexplored space in the target so every object gets visited.  The
+controller, given phi_k of this density (Eq. 4), is Algorithm 1.
+
+Baseline controllers run the same loop with what they need instead: EER gets
+the entropy of the model's prediction, the random walk and the lawnmower
+nothing.
+
+The result holds the readings, the final estimator, the frozen
+:class:`~ergoloc.models.GridModel` and the scores of Sec. VII-A (ROC AUC,
+IoU of ``{p >= 0.5}`` and Brier score on a uniform grid against the true
+occupancy; objects with at least one true contact).
+
+Recommended import::
+
+    from ergoloc.experiments.explore import explore, write_explore
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ergoloc.baselines import prediction_entropy
+from ergoloc.experiments.controllers import InformedController
+from ergoloc.experiments.metrics import model_scores, objects_found
+from ergoloc.experiments.robots import ground_truth, make_robot
+from ergoloc.experiments.rundir import run_directory, write_csv, write_json
+from ergoloc.experiments.scenario import Scenario
+from ergoloc.experiments.streams import integer_seed, trial_streams
+from ergoloc.grids import grid_points
+from ergoloc.models import GridModel, make_model
+from ergoloc.viz import animate_model_building, plot_likelihood_map, plot_likelihood_slices
+
+#: Cells per axis of the grid on which stage 1 is scored, by dimension.
+EVALUATION_GRID = {2: 100, 3: 40}
+#: Most frames kept for the model-building animation.
+MAX_FRAMES = 60
+
+
+@dataclass
+class ExploreResult:
+    """Everything a stage 1 run produced.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    controller : str
+    learner : str
+    seed : int
+    sample_t : ndarray, shape (k,)
+        Sensor sample times, seconds.
+    sample_positions : ndarray, shape (k, v)
+    readings : ndarray of int, shape (k,)
+        Reported readings ``y_meas``.
+    true_contact : ndarray of bool, shape (k,)
+        Noise-free contact at each sample.
+    estimator : object
+        The final fitted learner.
+    model : GridModel
+        The frozen model on the scenario's model grid.
+    frames : list of (float, ndarray)
+        ``(t, likelihood grid)`` after each refit, for the animation.
+    metrics : dict
+    """
+
+    scenario: Scenario
+    controller: str
+    learner: str
+    seed: int
+    sample_t: np.ndarray
+    sample_positions: np.ndarray
+    readings: np.ndarray
+    true_contact: np.ndarray
+    estimator: object
+    model: GridModel
+    frames: list = field(default_factory=list)
+    metrics: dict = field(default_factory=dict)
+
+
+def exploration_target(likelihood: np.ndarray, uniform_weight: float) -> np.ndarray:
+    """The stage 1 target density on a grid: normalized likelihood mixed with uniform.
+
+    Parameters
+    ----------
+    likelihood : ndarray
+        p(y=1|s) on the cell centres of a grid (image convention), >= 0.
+    uniform_weight : float in [0, 1]
+        The exploration floor ``w``.
+
+    Returns
+    -------
+    ndarray, same shape
+        ``(1 - w) p / mean(p) + w``: mean one over the grid, so a density up to
+        the constant 1/|P|.  A likelihood that is zero everywhere gives the
+        uniform density.
+    """
+    p = np.asarray(likelihood, dtype=float)
+    mean = float(p.mean())
+    if not (np.isfinite(mean) and mean > 0):
+        return np.ones_like(p)
+    return (1.0 - uniform_weight) * p / mean + uniform_weight
+
+
+def _learner_params(scenario: Scenario, learner: str) -> dict:
+    params = dict(scenario.explore.learner_options) if learner == scenario.explore.learner else {}
+    if learner == "kernel":
+        params.setdefault("outside", "ignore")
+    return params
+
+
+def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
+            learner: str | None = None, controller: str = "ergodic",
+            progress: Callable[[int, int], None] | None = None) -> ExploreResult:
+    """Run stage 1 (Algorithm 2) on a scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    seed : int
+        Trial seed (sensor noise, learner, controller randomness).
+    duration : float, optional
+        Simulated seconds; default ``explore.duration``.
+    learner : {"svm", "gp", "kernel"}, optional
+        Default ``explore.learner``.
+    controller : {"ergodic", "eer", "random", "lawnmower"}
+    progress : callable, optional
+        Called as ``progress(step, steps)`` after each control step.
+    """
+    cfg = scenario.explore
+    duration = cfg.duration if duration is None else float(duration)
+    if not duration > 0:
+        raise ValueError(f"duration: must be > 0, got {duration}")
+    learner = cfg.learner if learner is None else learner
+    streams = trial_streams(seed, "explore")
+    lower, upper = np.asarray(scenario.domain.lower), np.asarray(scenario.domain.upper)
+    dim = scenario.dim
+    grid_shape = (cfg.grid,) * dim
+    grid_pts = grid_points(lower, upper, grid_shape)
+    estimator = make_model(learner, lower, upper, random_state=integer_seed(streams["learner"]),
+                           **_learner_params(scenario, learner))
+    dynamics = scenario.dynamics()
+    dt = scenario.robot.dt
+    ctrl = InformedController(controller, dynamics, lower, upper, dt, streams["controller"])
+    robot = make_robot(scenario, "explore", streams["sensor"], streams["robot"])
+    wall_start = time.perf_counter()
+
+    obs = robot.reset()
+    ctrl.reset(obs.state)
+    steps = int(round(duration / dt))
+    sample_t, sample_pos, readings = [], [], []
+    frames: list = []
+    online = hasattr(estimator, "partial_fit")
+    fitted = False
+    next_refit = cfg.refit_period
+
+    def refit() -> None:
+        nonlocal fitted
+        if not online:
+            estimator.fit(np.concatenate(sample_pos), np.concatenate(readings))
+        fitted = True
+        likelihood = estimator.contact_likelihood(grid_pts).reshape(grid_shape)
+        frames.append((obs.t, likelihood))
+        ctrl.inform(density=exploration_target(likelihood, cfg.uniform_weight),
+                    score=lambda pts: prediction_entropy(estimator.contact_likelihood(pts)))
+
+    if ctrl.wants_score:
+        estimator.fit(np.zeros((0, dim)), np.zeros(0, dtype=int))
+        ctrl.inform(score=lambda pts: prediction_entropy(estimator.contact_likelihood(pts)))
+    try:
+        for i in range(steps):
+            obs = robot.step(ctrl.control(obs.state), dt)
+            if len(obs.sample_t):
+                sample_t.append(obs.sample_t)
+                sample_pos.append(obs.sample_positions)
+                readings.append(obs.sample_readings)
+                if online:
+                    estimator.partial_fit(obs.sample_positions, obs.sample_readings)
+                ctrl.observe(obs.sample_readings)
+            if obs.t >= next_refit - 1e-9 and sample_pos:
+                refit()
+                next_refit += cfg.refit_period
+            if progress is not None:
+                progress(i + 1, steps)
+        if sample_pos:
+            refit()
+        positions = np.concatenate(sample_pos) if sample_pos else np.zeros((0, dim))
+        true_contact, objects = ground_truth(robot, scenario, "explore", positions)
+    finally:
+        robot.close()
+    if not fitted:
+        estimator.fit(np.zeros((0, dim)), np.zeros(0, dtype=int))
+    wall = time.perf_counter() - wall_start
+
+    result = ExploreResult(
+        scenario=scenario, controller=controller, learner=learner, seed=int(seed),
+        sample_t=_concat(sample_t), sample_positions=positions,
+        readings=_concat(readings).astype(int), true_contact=true_contact,
+        estimator=estimator,
+        model=GridModel.from_estimator(
+            estimator, lower, upper, grid_shape, scenario=scenario.name, learner=learner,
+            metadata={"seed": int(seed), "controller": controller, "duration": duration,
+                      "uniform_weight": cfg.uniform_weight}),
+        frames=_thin(frames))
+    result.metrics = _explore_metrics(result, objects, wall, duration)
+    return result
+
+
+def _concat(chunks: list) -> np.ndarray:
+    return np.concatenate(chunks) if chunks else np.zeros(0)
+
+
+def _thin(frames: list) -> list:
+    if len(frames) <= MAX_FRAMES:
+        return frames
+    keep = np.unique(np.linspace(0, len(frames) - 1, MAX_FRAMES).round().astype(int))
+    return [frames[i] for i in keep]
+
+
+def evaluation_likelihood(result: ExploreResult) -> tuple[np.ndarray, np.ndarray]:
+    """The final likelihood and the true occupancy on the evaluation grid (image convention)."""
+    sc = result.scenario
+    shape = (EVALUATION_GRID[sc.dim],) * sc.dim
+    pts = grid_points(sc.domain.lower, sc.domain.upper, shape)
+    likelihood = result.estimator.contact_likelihood(pts).reshape(shape)
+    occupancy = sc.environment().contains(pts).reshape(shape)
+    return likelihood, occupancy
+
+
+def _explore_metrics(result: ExploreResult, objects: np.ndarray, wall: float,
+                     duration: float) -> dict:
+    likelihood, occupancy = evaluation_likelihood(result)
+    scores = model_scores(likelihood, occupancy)
+    n_objects = len(result.scenario.objects)
+    return {
+        "scenario": result.scenario.name,
+        "stage": "explore",
+        "controller": result.controller,
+        "learner": result.learner,
+        "seed": result.seed,
+        **scores,
+        "objects_found": objects_found(objects, result.true_contact, n_objects),
+        "objects_total": n_objects,
+        "contacts": int(result.readings.sum()),
+        "true_contacts": int(result.true_contact.sum()),
+        "samples": int(result.readings.size),
+        "uniform_weight": result.scenario.explore.uniform_weight,
+        "sim_time_s": float(duration),
+        "wall_time_s": float(wall),
+    }
+
+
+def write_explore(result: ExploreResult, out, *, figures: bool = True) -> Path:
+    """Write a stage 1 run directory.
+
+    Contents: ``model.npz``, ``trajectory.csv`` (``t``, position, ``y_meas``),
+    ``metrics.json`` and, with ``figures``, ``likelihood.png`` (2-D, paper
+    Fig. 3) or ``likelihood_slices.png`` (3-D, Fig. 4) and ``explore.gif``.
+    The directory appears only when everything has been written.
+    """
+    sc = result.scenario
+    dim = sc.dim
+    names = ["x", "y", "z"][:dim]
+    with run_directory(out) as tmp:
+        result.model.save(tmp / "model.npz")
+        write_csv(tmp / "trajectory.csv", ["t", *names, "y_meas"],
+                  np.column_stack([result.sample_t, result.sample_positions, result.readings]))
+        write_json(tmp / "metrics.json", result.metrics)
+        if figures:
+            _explore_figures(result, tmp)
+    return Path(out)
+
+
+def _explore_figures(result: ExploreResult, tmp: Path) -> None:
+    sc = result.scenario
+    likelihood, occupancy = evaluation_likelihood(result)
+    contacts = result.sample_positions[result.readings == 1]
+    title = (f"{sc.name}: p(y=1|s), {result.controller}, {result.learner}, "
+             f"AUC {result.metrics['auc'] or float('nan'):.3f}")
+    if sc.dim == 2:
+        outlines = sc.environment().outlines()
+        plot_likelihood_map(tmp / "likelihood.png", likelihood, sc.domain.lower, sc.domain.upper,
+                            outlines, result.sample_positions, contacts, title=title)
+    else:
+        outlines = []
+        plot_likelihood_slices(tmp / "likelihood_slices.png", likelihood, sc.domain.lower,
+                               sc.domain.upper, result.sample_positions,
+                               true_occupancy=occupancy, title=title)
+    if result.frames:
+        animate_model_building(tmp / "explore.gif", result.frames, sc.domain.lower,
+                               sc.domain.upper, outlines, result.sample_positions,
+                               result.sample_t)

@@ -1,0 +1,99 @@
+"""The robot of a scenario stage, whatever its backend.
+
+``[robot] backend`` chooses the implementation of
+:class:`ergoloc.world.robot.Robot`:
+
+- ``kinematic``: :class:`~ergoloc.world.kinematic.KinematicRobot`, the
+  scenario's dynamics with hard walls and the geometric ``overlap`` sensor;
+- ``mujoco``: :class:`~ergoloc.world.physics.mujoco_robot.MujocoRobot`, a
+  rolling sphere with IMU collision detection and an overhead tracker
+  (optional extra ``physics``); ``[robot.options]`` is passed to it.
+
+In stage 1 the robot works in the model frame P among the objects as given;
+in stage 2 in the search space W among the objects moved by the true
+``localize.theta``.
+
+Recommended import::
+
+    from ergoloc.experiments.robots import make_robot, ground_truth
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ergoloc.experiments.scenario import Scenario
+
+
+def _stage_world(scenario: Scenario, stage: str):
+    if stage == "explore":
+        return scenario.environment(), scenario.domain.lower, scenario.domain.upper, \
+            scenario.robot.x0
+    if stage == "localize":
+        loc = scenario.localize
+        if loc is None:
+            raise ValueError(f"{scenario.source}: localize: the scenario has no [localize] "
+                             "section")
+        return scenario.moved_environment(), loc.search_lower, loc.search_upper, loc.x0
+    raise ValueError(f"stage: must be 'explore' or 'localize', got {stage!r}")
+
+
+def make_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generator,
+               robot_rng: np.random.Generator):
+    """Build the robot of a stage.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    stage : {"explore", "localize"}
+    sensor_rng : numpy.random.Generator
+        Sensor-noise stream of the kinematic robot.
+    robot_rng : numpy.random.Generator
+        Noise stream of the physics backend (tracker, IMU).
+    """
+    backend = scenario.robot.backend
+    if backend == "kinematic":
+        return scenario.kinematic_robot(stage, rng=sensor_rng)
+    if backend == "mujoco":
+        from ergoloc.world.physics.mujoco_robot import MujocoRobot
+
+        environment, lower, upper, x0 = _stage_world(scenario, stage)
+        options = dict(scenario.robot.options)
+        return MujocoRobot(environment.outlines(), lower, upper, x0,
+                           rate_hz=scenario.sensor.rate_hz, u_max=scenario.robot.u_max,
+                           rng=robot_rng, **options)
+    raise ValueError(f"{scenario.source}: robot.backend: {backend!r} is a hardware backend; "
+                     "run it with the hardware loop, not the simulator")
+
+
+def ground_truth(robot, scenario: Scenario, stage: str, positions: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Noise-free contact and object index of every sensor sample of a run.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot after the run.
+    scenario : Scenario
+    stage : {"explore", "localize"}
+    positions : ndarray, shape (k, v)
+        Sample positions reported by the robot.
+
+    Returns
+    -------
+    true_contact : ndarray of bool, shape (k,)
+        Kinematic robot: the sensing point is inside an object.  Physics
+        robot: MuJoCo reported a contact with an object since the previous
+        sample (walls excluded).
+    object_index : ndarray of int, shape (k,)
+        The object touched, -1 for none.
+    """
+    recorded = getattr(robot, "recorded", None)
+    if callable(recorded):
+        log = recorded()
+        obj = np.asarray(log["contact_object"], dtype=int)
+        obj = np.where(obj >= 0, obj, -1)
+        return obj >= 0, obj
+    environment = _stage_world(scenario, stage)[0]
+    obj = environment.object_index(positions) if len(positions) else np.zeros(0, dtype=int)
+    return obj >= 0, obj

@@ -1,0 +1,48 @@
+"""Independent random streams of one trial.
+
+A trial's randomness comes from one integer seed, split with
+:class:`numpy.random.SeedSequence` into named child streams so that, e.g.,
+changing the number of particles does not change the sensor noise.  The same
+seed and settings repeat a trial bit for bit, serially or in any worker.
+
+Recommended import::
+
+    from ergoloc.experiments.streams import trial_streams
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Names of the streams of a trial, in spawn order (append only: order fixes the streams).
+STREAMS = ("sensor", "controller", "learner", "filter", "eid", "robot")
+
+
+def trial_streams(seed: int, stage: str) -> dict[str, np.random.Generator]:
+    """Named generators of one stage of a trial.
+
+    Parameters
+    ----------
+    seed : int >= 0
+        The trial seed.
+    stage : {"explore", "localize"}
+        Stages draw from different branches of the seed.
+
+    Returns
+    -------
+    dict of str -> numpy.random.Generator
+        One generator per name in :data:`STREAMS`.
+    """
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"seed: must be an integer >= 0, got {seed}")
+    branch = {"explore": 1, "localize": 2}.get(stage)
+    if branch is None:
+        raise ValueError(f"stage: must be 'explore' or 'localize', got {stage!r}")
+    children = np.random.SeedSequence([int(seed), branch]).spawn(len(STREAMS))
+    return {name: np.random.default_rng(child) for name, child in zip(STREAMS, children,
+                                                                       strict=True)}
+
+
+def integer_seed(rng: np.random.Generator) -> int:
+    """A 31-bit integer drawn from ``rng`` for libraries that take ``random_state`` ints."""
+    return int(rng.integers(0, 2**31 - 1))
