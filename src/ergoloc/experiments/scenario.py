@@ -555,7 +555,8 @@ def _simple_message(kind: str, ctx: dict, got, fallback: str) -> str:
               "less_than": ("lt", "<"), "less_than_equal": ("le", "<=")}
     if kind in bounds:
         key, op = bounds[kind]
-        return f"must be {op} {ctx[key]}, got {got!r}"
+        bound = ctx[key]
+        return f"must be {op} {bound:g}, got {got!r}"
     messages = {
         "missing": "missing required key",
         "extra_forbidden": "unknown key",

@@ -172,11 +172,11 @@ class KinematicRobot:
         sample_t = ks / rate
         positions = np.empty((ks.size, len(self.dynamics.explore_index)))
         for j, ts in enumerate(sample_t):
-            self._advance(u, min(ts, t_end) - self._t)
+            # A sample within rounding of the step's end is taken at the end.
+            self._advance(u, t_end if ts >= t_end - slack else ts)
             positions[j] = self._x[self.dynamics.explore_index]
-        self._advance(u, t_end - self._t)
-        self._t = t_end
-        self._next_sample = max(self._next_sample, k_last + 1)
+        self._advance(u, t_end)
+        self._next_sample = k_last + 1
         return self._observation(sample_t, positions)
 
     def close(self) -> None:
@@ -195,8 +195,9 @@ class KinematicRobot:
                              f"{arr.tolist()}")
         return arr
 
-    def _advance(self, u: np.ndarray, span: float) -> None:
-        """Integrate for ``span`` seconds in equal sub-steps with the walls applied."""
+    def _advance(self, u: np.ndarray, t_target: float) -> None:
+        """Integrate up to time ``t_target`` in equal sub-steps with the walls applied."""
+        span = t_target - self._t
         if span <= 0.0:
             return
         n = max(1, math.ceil(span / self.max_substep - _CLOCK_TOL))
@@ -204,7 +205,7 @@ class KinematicRobot:
         for _ in range(n):
             self._x = self.dynamics.confine(self.dynamics.step(self._x, u, h),
                                             self.lower, self.upper)
-        self._t += span
+        self._t = t_target
 
     def _observation(self, sample_t: np.ndarray, positions: np.ndarray) -> Observation:
         readings = self.sensor.read(self.environment, positions, self._rng)

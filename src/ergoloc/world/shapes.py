@@ -29,9 +29,10 @@ is ``x_i = r_i^2 y_i / (t + r_i^2)``, where ``t`` is the largest root of
 
     F(t) = sum_i (r_i y_i / (t + r_i^2))^2 - 1,
 
-which is found by bisection to machine precision (D. Eberly, "Distance from
-a point to an ellipse, an ellipsoid, or a hyperellipsoid"); the sign comes
-from the exact quadratic-form test.
+which is bracketed by bisection and polished by monotone Newton steps to
+machine precision (after D. Eberly, "Distance from a point to an ellipse,
+an ellipsoid, or a hyperellipsoid"); the sign comes from the exact
+quadratic-form test.
 
 Planar shapes also give ``outline(n)``, a counter-clockwise closed polygon
 (first vertex not repeated) for drawing and for extruding physics prisms;
@@ -50,7 +51,11 @@ import numpy as np
 
 from ergoloc.world.transform import apply
 
-_BISECTION_STEPS = 80
+_BISECTION_STEPS = 200
+_NEWTON_RATIO = 1.1
+_NEWTON_STEPS = 6
+_FLUSH = 1e-100
+_CHUNK = 4096
 
 
 # --- input checks -----------------------------------------------------------------------------
@@ -97,6 +102,12 @@ def _rotation(angle: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+def _to_frame(points: np.ndarray, center: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """Coordinates ``R^T (p - c)`` of points ``(N, 2)`` in a rotated frame."""
+    dx, dy = points[:, 0] - center[0], points[:, 1] - center[1]
+    return np.stack([rot[0, 0] * dx + rot[1, 0] * dy, rot[0, 1] * dx + rot[1, 1] * dy], axis=1)
+
+
 # --- shared geometry --------------------------------------------------------------------------
 def _box_excess(q: np.ndarray, half: np.ndarray) -> np.ndarray:
     """Per-axis excess ``|q_i| - half_i`` of local points over a centred box, ``(N, v)``."""
@@ -121,9 +132,8 @@ def ellipsoid_boundary_distance(q: np.ndarray, radii: np.ndarray) -> np.ndarray:
     ``d_i = r_i^2 - r_min^2`` and ``s = t + r_min^2 > 0``, the closest
     boundary point is ``x_i = r_i^2 y_i / (d_i + s)`` where ``s`` is the root
     of ``F(s) = sum_i (r_i y_i / (d_i + s))^2 - 1`` (decreasing in ``s``).
-    The bracket is ``[max_i (r_i y_i - d_i), r_max |y| + r_min^2]``; bisection
-    is geometric once the lower end is positive, so roots spanning many
-    orders of magnitude are resolved to machine precision.  When every
+    The bracket is ``[max(0, max_i (r_i y_i - d_i)), r_max |y| + r_min^2]``
+    (see :func:`_solve_root`).  When every
     shortest-axis coordinate is zero and ``F(0) <= 0`` the closest point
     leaves the hyperplane of the other axes: ``s = 0`` and the shortest-axis
     coordinate of ``x`` follows from ``sum (x_i / r_i)^2 = 1``.
@@ -140,8 +150,11 @@ def ellipsoid_boundary_distance(q: np.ndarray, radii: np.ndarray) -> np.ndarray:
     ndarray, shape (N,)
         Unsigned distance to the boundary surface.
     """
-    y = np.abs(q)
     r_min = radii.min()
+    # Coordinates this small are zero for the geometry; the distance is 1-Lipschitz in y,
+    # so flushing them moves it by less than 1e-100 r_min and keeps every root normal.
+    y = np.abs(q)
+    y[y < _FLUSH * r_min] = 0.0
     d = radii**2 - r_min**2
     on_min = d == 0.0
     ry = radii * y
@@ -150,25 +163,51 @@ def ellipsoid_boundary_distance(q: np.ndarray, radii: np.ndarray) -> np.ndarray:
     f_zero = np.sum(np.where(on_min, 0.0, ry / d_safe) ** 2, axis=1) - 1.0
     has_root = unbounded | (f_zero > 0.0)
 
-    lo = np.where(unbounded, np.max(ry - d, axis=1), 0.0)
-    hi = radii.max() * np.linalg.norm(y, axis=1) + r_min**2
+    # No root above s = 0: closest point has s = 0 and a non-zero shortest-axis coordinate.
+    closest = np.where(on_min, 0.0, radii**2 * y / d_safe)
+    first_min = int(np.flatnonzero(on_min)[0])
+    rest = 1.0 - np.sum((closest / radii) ** 2, axis=1)
+    closest[:, first_min] = r_min * np.sqrt(np.maximum(rest, 0.0))
+
+    rows = np.flatnonzero(has_root)
+    for start in range(0, rows.size, _CHUNK):
+        r = rows[start:start + _CHUNK]
+        lo = np.maximum(np.max(ry[r] - d, axis=1), 0.0)
+        hi = radii.max() * np.linalg.norm(y[r], axis=1) + r_min**2
+        s = _solve_root(ry[r], d, lo, hi)
+        closest[r] = radii**2 * y[r] / (d + s[:, None])
+    return np.linalg.norm(closest - y, axis=1)
+
+
+def _solve_root(ry: np.ndarray, d: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Root of ``F(s) = sum_i (ry_i / (d_i + s))^2 - 1`` in ``[lo, hi]`` per row.
+
+    ``F(lo) >= 0 >= F(hi)``; ``F`` is convex and decreasing.  Bisection
+    (geometric once ``lo > 0``, halving the logarithm of ``hi / lo``)
+    narrows each bracket to ``hi <= 1.1 lo``; Newton steps from ``lo`` then
+    increase monotonically to the root (convexity keeps them on its left) and
+    converge quadratically, since ``|F'' / F'| <= 3 / s`` on the bracket.
+    Rows whose bracket keeps ``lo = 0`` are bisected to machine precision.
+    """
     for _ in range(_BISECTION_STEPS):
         mid = np.where(lo > 0.0, np.sqrt(lo) * np.sqrt(hi), 0.5 * hi)
-        f = np.sum((ry / (d + mid[:, None])) ** 2, axis=1) - 1.0
-        above = f > 0.0
+        narrow = (lo > 0.0) & (hi <= _NEWTON_RATIO * lo)
+        if not np.any((mid > lo) & (mid < hi) & ~narrow):
+            break
+        above = np.sum((ry / (d + mid[:, None])) ** 2, axis=1) > 1.0
         lo = np.where(above, mid, lo)
         hi = np.where(above, hi, mid)
-    s = np.where(lo > 0.0, np.sqrt(lo) * np.sqrt(hi), 0.5 * hi)
-    x_root = radii**2 * y / (d + s[:, None])
-
-    # No root above s = 0: closest point has s = 0 and a non-zero shortest-axis coordinate.
-    x_flat = np.where(on_min, 0.0, radii**2 * y / d_safe)
-    first_min = int(np.flatnonzero(on_min)[0])
-    rest = 1.0 - np.sum((x_flat / radii) ** 2, axis=1)
-    x_flat[:, first_min] = r_min * np.sqrt(np.maximum(rest, 0.0))
-
-    closest = np.where(has_root[:, None], x_root, x_flat)
-    return np.linalg.norm(closest - y, axis=1)
+    s = np.where(lo > 0.0, lo, 0.5 * hi)
+    newton = lo > 0.0
+    for _ in range(_NEWTON_STEPS):
+        ratio2 = (ry / (d + s[:, None])) ** 2
+        f = ratio2.sum(axis=1) - 1.0
+        # Newton step -F/F' = F s / (2 sum ratio2 s / (d + s)), scaled to avoid overflow.
+        slope_s = 2.0 * np.sum(ratio2 * (s[:, None] / (d + s[:, None])), axis=1)
+        ok = newton & (f > 0.0) & (slope_s > 0.0)
+        step = np.where(ok, f * s / np.where(ok, slope_s, 1.0), 0.0)
+        s = np.minimum(s + step, hi)
+    return s
 
 
 def _polygon_area(vertices: np.ndarray) -> float:
@@ -360,7 +399,7 @@ class Ellipse(PlanarShape):
                 f"angle={self.angle})")
 
     def _local(self, points) -> np.ndarray:
-        return (as_points(points, 2) - self.center) @ self._rot
+        return _to_frame(as_points(points, 2), self.center, self._rot)
 
     def contains(self, points) -> np.ndarray:
         return _ellipsoid_inside(self._local(points), self.radii)
@@ -406,7 +445,7 @@ class Rectangle(PlanarShape):
                 f"angle={self.angle})")
 
     def _excess(self, points) -> np.ndarray:
-        q = (as_points(points, 2) - self.center) @ self._rot
+        q = _to_frame(as_points(points, 2), self.center, self._rot)
         return _box_excess(q, 0.5 * self.size)
 
     def contains(self, points) -> np.ndarray:

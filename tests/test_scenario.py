@@ -1,0 +1,286 @@
+import tomllib
+import typing
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial import ConvexHull
+
+from ergoloc.dynamics import DYNAMICS_NAMES
+from ergoloc.experiments.scenario import (
+    RobotConfig,
+    Scenario,
+    ScenarioError,
+    load_scenario,
+    scenario_from_dict,
+)
+from ergoloc.world.environment import Environment, MovedEnvironment
+from ergoloc.world.kinematic import KinematicRobot
+from ergoloc.world.sensor import ContactSensor
+from ergoloc.world.shapes import Circle, Ellipse, Polygon, Rectangle, Torus
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SHIPPED = sorted(SCENARIOS.glob("*.toml"))
+PAPER_2D = (SCENARIOS / "paper-2d.toml").read_text()
+PAPER_3D = (SCENARIOS / "paper-3d.toml").read_text()
+PI = 3.141592653589793
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_every_shipped_scenario_loads(path):
+    scenario = load_scenario(path)
+    assert isinstance(scenario, Scenario)
+    assert scenario.source == str(path)
+    env = scenario.environment()
+    assert len(env) == len(scenario.objects) >= 1
+    assert scenario.explore.uniform_weight is not None and scenario.explore.grid is not None
+    if scenario.localize is not None:
+        moved = scenario.moved_environment()
+        lo, hi = moved.bounds()
+        assert np.all(lo >= scenario.localize.search_lower)
+        assert np.all(hi <= scenario.localize.search_upper)
+
+
+def test_at_least_two_own_planar_scenarios_with_localization():
+    own = [load_scenario(p) for p in SHIPPED
+           if p.stem not in ("paper-2d", "paper-3d", "sphero-experiment")]
+    planar = [s for s in own if s.dim == 2 and s.localize is not None]
+    assert len(planar) >= 2
+    non_convex = [o for s in planar for o in s.shapes()
+                  if isinstance(o, Polygon) and o.area() < ConvexHull(o.vertices).volume - 1e-9]
+    assert non_convex
+    assert any(len(s.objects) >= 4 for s in planar)
+
+
+def test_paper_2d_is_the_contract():
+    s = load_scenario(SCENARIOS / "paper-2d.toml")
+    assert s.name == "paper-2d" and s.dim == 2
+    circle, square, oval = s.shapes()
+    assert isinstance(circle, Circle) and circle.radius == 0.10
+    np.testing.assert_array_equal(circle.center, [0.25, 0.70])
+    assert isinstance(square, Rectangle) and square.angle == 0.4
+    np.testing.assert_array_equal(square.size, [0.18, 0.18])
+    assert isinstance(oval, Ellipse) and oval.angle == -0.3
+    np.testing.assert_array_equal(oval.radii, [0.16, 0.07])
+    assert (s.robot.dynamics, s.robot.dt, s.robot.u_max, s.robot.x0) == (
+        "double_integrator", 0.05, 1.0, [0.1, 0.1])
+    assert s.robot.backend == "kinematic" and s.robot.options == {}
+    assert (s.explore.duration, s.explore.learner, s.explore.uniform_weight, s.explore.grid,
+            s.explore.refit_period) == (60.0, "svm", 0.5, 64, 1.0)
+    loc = s.localize
+    assert loc.theta == [0.5, 0.6, -1.1] and loc.particles == 1000 and loc.duration == 60.0
+    assert (loc.search_lower, loc.search_upper) == ([0.0, 0.0], [1.2, 1.2])
+    assert (loc.prior_lower, loc.prior_upper) == ([0.0, 0.0, -PI], [1.2, 1.0, PI])
+    assert (loc.eid_period, loc.eid_grid) == (0.5, 48)
+    np.testing.assert_array_equal(s.domain.centre, [0.5, 0.5])
+    sensor = s.contact_sensor()
+    assert isinstance(sensor, ContactSensor) and sensor.mode == "overlap"
+    assert sensor.rate_hz == 20.0
+    moved = s.moved_environment()
+    assert isinstance(moved, MovedEnvironment)
+    np.testing.assert_array_equal(moved.theta, [0.5, 0.6, -1.1])
+
+
+def test_paper_3d_has_a_torus_and_no_localization():
+    s = load_scenario(SCENARIOS / "paper-3d.toml")
+    assert s.dim == 3 and s.localize is None and s.explore.duration == 120.0
+    assert any(isinstance(o, Torus) for o in s.shapes()) and len(s.objects) >= 3
+    assert (s.explore.uniform_weight, s.explore.grid) == (0.75, 24)
+    assert s.dynamics().n_state == 6
+    with pytest.raises(ScenarioError, match=r"paper-3d\.toml: localize: .*no \[localize\]"):
+        s.moved_environment()
+
+
+def test_builders_make_runnable_robots():
+    s = load_scenario(SCENARIOS / "paper-2d.toml")
+    for stage, x0 in (("explore", s.robot.x0), ("localize", s.localize.x0)):
+        robot = s.kinematic_robot(stage, np.random.default_rng(0))
+        assert isinstance(robot, KinematicRobot)
+        obs = robot.reset(seed=1)
+        np.testing.assert_array_equal(obs.position, x0)
+        obs = robot.step(np.array([0.5, 0.5]), s.robot.dt)
+        assert obs.sample_t.shape == (1,)
+    assert isinstance(s.kinematic_robot("explore").environment, Environment)
+    assert isinstance(s.kinematic_robot("localize").environment, MovedEnvironment)
+    with pytest.raises(ValueError, match="^stage:"):
+        s.kinematic_robot("map")
+
+
+def test_dynamics_names_match_the_dynamics_package():
+    assert typing.get_args(RobotConfig.model_fields["dynamics"].annotation) == DYNAMICS_NAMES
+
+
+def test_optional_keys_override_defaults():
+    text = PAPER_2D.replace('learner = "svm"', 'learner = "gp"\nuniform_weight = 0.3\ngrid = 32\n'
+                            'refit_period = 2.0\n[explore.learner_options]\nlength_scale = 0.05')
+    text = text.replace("x0 = [0.1, 0.1]\n", 'x0 = [0.1, 0.1]\nbackend = "mujoco"\n'
+                        '[robot.options]\nradius = 0.03\n', 1)
+    s = scenario_from_dict(_parse(text), "inline.toml")
+    assert (s.explore.learner, s.explore.uniform_weight, s.explore.grid) == ("gp", 0.3, 32)
+    assert s.explore.learner_options == {"length_scale": 0.05}
+    assert s.robot.backend == "mujoco" and s.robot.options == {"radius": 0.03}
+    collision = text.replace('mode = "overlap"', 'mode = "collision"')
+    assert scenario_from_dict(_parse(collision)).sensor.mode == "collision"
+
+
+def test_periodic_angle_in_prior():
+    wrapped = PAPER_2D.replace("theta = [0.5, 0.6, -1.1]", f"theta = [0.5, 0.6, {-1.1 + 2 * PI}]")
+    assert scenario_from_dict(_parse(wrapped)).localize.theta[2] == pytest.approx(-1.1 + 2 * PI)
+    narrow = PAPER_2D.replace("-3.141592653589793]", "-0.5]").replace("3.141592653589793]",
+                                                                        "0.5]")
+    with pytest.raises(ScenarioError, match="localize.theta: must lie inside the prior box"):
+        scenario_from_dict(_parse(narrow))
+
+
+def _parse(text):
+    return tomllib.loads(text)
+
+
+REMOVE_SENSOR = ('[sensor]\nmode = "overlap"\nrate_hz = 20.0\nfalse_positive = 0.0\n'
+                 'false_negative = 0.0\n')
+BOW_TIE = 'shape = "polygon"\nvertices = [[0.1, 0.6], [0.3, 0.8], [0.3, 0.6], [0.1, 0.8]]'
+CIRCLE = 'shape = "circle"\ncenter = [0.25, 0.70]\nradius = 0.10'
+
+BAD_2D = [
+    # (replacements, field path, problem)
+    ([("radius = 0.10", "radius = -0.1")], "objects[0].radius", "must be > 0, got -0.1"),
+    ([("radius = 0.10", 'radius = "big"')], "objects[0].radius", "must be a number"),
+    ([("radius = 0.10", "radius = inf")], "objects[0].radius", "must be finite"),
+    ([('shape = "circle"', 'shape = "hexagon"')], "objects[0].shape", "unknown shape 'hexagon'"),
+    ([('shape = "circle"\n', "")], "objects[0].shape", "missing required key"),
+    ([("radius = 0.10", "radius = 0.10\ncolour = 3")], "objects[0].colour", "unknown key"),
+    ([("radius = 0.10\n", "")], "objects[0].radius", "missing required key"),
+    ([("center = [0.25, 0.70]", "center = [0.25, 0.70, 0.1]")], "objects[0].center",
+     "must have 2 coordinates"),
+    ([("center = [0.25, 0.70]", "center = [0.05, 0.70]")], "objects[0]",
+     "must lie inside the domain"),
+    ([("size = [0.18, 0.18]", "size = [0.18, 0.0]")], "objects[1].size", "must be > 0"),
+    ([("radii = [0.16, 0.07]", "radii = [0.16]")], "objects[2].radii", "must have 2"),
+    ([(CIRCLE, BOW_TIE)], "objects[0].vertices", "edges 0 and 2 intersect"),
+    ([("name = \"paper-2d\"", "name = \"paper 2d\"")], "name", "must be non-empty"),
+    ([("name = \"paper-2d\"\n", "")], "name", "missing required key"),
+    ([("upper = [1.0, 1.0]", "upper = [1.0, 0.0]")], "domain.upper", "must be > lower"),
+    ([("lower = [0.0, 0.0]", "lower = [0.0, 0.0, 0.0, 0.0]", 1)], "domain.lower", "2 or 3"),
+    ([("u_max = 1.0", "u_max = 1.0\nmass = 2.0")], "robot.mass", "unknown key"),
+    ([("dt = 0.05\n", "")], "robot.dt", "missing required key"),
+    ([("dt = 0.05", "dt = -0.05")], "robot.dt", "must be > 0"),
+    ([('dynamics = "double_integrator"', 'dynamics = "rocket"')], "robot.dynamics",
+     "must be one of"),
+    ([('x0 = [0.1, 0.1]\n', 'x0 = [1.5, 0.1]\n', 1)], "robot.x0", "must lie in the domain"),
+    ([('x0 = [0.1, 0.1]\n', 'x0 = [0.25, 0.7]\n', 1)], "robot.x0",
+     "must not start inside objects[0]"),
+    ([('x0 = [0.1, 0.1]\n', 'x0 = [0.1]\n', 1)], "robot.x0", "must have 2 numbers"),
+    ([(REMOVE_SENSOR, "")], "sensor", "missing required key"),
+    ([("rate_hz = 20.0", "rate_hz = -5.0")], "sensor.rate_hz", "must be > 0"),
+    ([("false_positive = 0.0", "false_positive = 1.5")], "sensor.false_positive",
+     "must be in [0, 1]"),
+    ([("false_positive = 0.0", "false_positive = 0.6"),
+      ("false_negative = 0.0", "false_negative = 0.5")], "sensor.false_negative", "must be < 1"),
+    ([('mode = "overlap"', 'mode = "collision"')], "sensor.mode", "physics or hardware backend"),
+    ([("duration = 60.0", "duration = -1.0", 1)], "explore.duration", "must be > 0, got -1.0"),
+    ([('learner = "svm"', 'learner = "forest"')], "explore.learner", "must be one of"),
+    ([('learner = "svm"', 'learner = "svm"\nuniform_weight = 1.5')], "explore.uniform_weight",
+     "must be <= 1"),
+    ([('learner = "svm"', 'learner = "svm"\ngrid = 32.5')], "explore.grid",
+     "must be an integer"),
+    ([("duration = 60.0\ntheta", "duration = 0.0\ntheta")], "localize.duration", "must be > 0"),
+    ([("particles = 1000", "particles = true")], "localize.particles", "must be an integer"),
+    ([("particles = 1000", "particles = 0")], "localize.particles", "must be >= 1"),
+    ([("theta = [0.5, 0.6, -1.1]", "theta = [0.5, 0.6]")], "localize.theta", "must have 3"),
+    ([("theta = [0.5, 0.6, -1.1]", "theta = [1.1, 0.6, -1.1]")], "localize.theta",
+     "moves objects[0] out of the search space"),
+    ([("theta = [0.5, 0.6, -1.1]", "theta = [0.5, 1.1, -1.1]")], "localize.theta",
+     "must lie inside the prior box"),
+    ([("prior_upper = [1.2, 1.0, 3.141592653589793]", "prior_upper = [1.2, 1.0, -3.2]")],
+     "localize.prior_upper", "must be > prior_lower"),
+    ([("search_upper = [1.2, 1.2]", "search_upper = [1.2, 1.2, 1.0]")], "localize.search_upper",
+     "must have 2"),
+    ([("particles = 1000\nx0 = [0.1, 0.1]", "particles = 1000\nx0 = [1.3, 0.1]")], "localize.x0",
+     "must lie in the search space"),
+    ([("particles = 1000\nx0 = [0.1, 0.1]", "particles = 1000\nx0 = [0.56, 0.91]")],
+     "localize.x0", "must not start inside objects[0]"),
+    ([("[explore]", "[extra]\nfoo = 1\n\n[explore]")], "extra", "unknown key"),
+    ([("radius = 0.10", "radius = = 0.10")], "", "TOML syntax error"),
+]
+
+LOCALIZE_3D = """
+[localize]
+duration = 60.0
+theta = [0.5, 0.5, 0.0]
+search_lower = [0.0, 0.0]
+search_upper = [1.0, 1.0]
+prior_lower = [0.0, 0.0, -3.14]
+prior_upper = [1.0, 1.0, 3.14]
+particles = 100
+x0 = [0.1, 0.1]
+"""
+
+BAD_3D = [
+    ([('dynamics = "double_integrator"', 'dynamics = "unicycle"')], "robot.dynamics",
+     "'unicycle' is planar"),
+    ([('shape = "sphere"\ncenter = [0.74, 0.28, 0.68]\nradius = 0.13',
+       'shape = "circle"\ncenter = [0.74, 0.28]\nradius = 0.13')], "objects[1].shape",
+     "'circle' is a 2-D shape but the domain is 3-D"),
+    ([("minor_radius = 0.07", "minor_radius = 0.2")], "objects[0].minor_radius",
+     "must be < major_radius"),
+    ([('learner = "svm"', 'learner = "svm"\n' + LOCALIZE_3D)], "localize", "needs a 2-D domain"),
+]
+
+
+def _apply(text, replacements):
+    for old, new, *count in replacements:
+        assert old in text, old
+        text = text.replace(old, new, *count)
+    return text
+
+
+@pytest.mark.parametrize("base, replacements, field, problem",
+                         [("2d", *case) for case in BAD_2D] + [("3d", *case) for case in BAD_3D],
+                         ids=[f"{b}-{c[1] or 'syntax'}-{i}" for i, (b, c) in
+                              enumerate([("2d", c) for c in BAD_2D] + [("3d", c) for c in BAD_3D])])
+def test_bad_scenario_names_file_and_field(tmp_path, base, replacements, field, problem):
+    path = tmp_path / "bad.toml"
+    path.write_text(_apply(PAPER_2D if base == "2d" else PAPER_3D, replacements))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    message = str(info.value)
+    assert isinstance(info.value, ValueError)
+    assert "\n" not in message
+    prefix = f"{path}: {field}: " if field else f"{path}: "
+    assert message.startswith(prefix), message
+    assert problem in message, message
+
+
+def test_missing_file_and_unreadable_content(tmp_path):
+    missing = tmp_path / "nope.toml"
+    with pytest.raises(ScenarioError, match=rf"^{missing}: file not found$"):
+        load_scenario(missing)
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"name = \"\xff\xfe\"\n")
+    with pytest.raises(ScenarioError, match=rf"^{binary}: "):
+        load_scenario(binary)
+    with pytest.raises(ScenarioError, match=rf"^{tmp_path}: cannot read the file"):
+        load_scenario(tmp_path)
+
+
+def test_empty_object_list_and_wrong_section_type():
+    data = _parse(PAPER_2D)
+    data["objects"] = []
+    with pytest.raises(ScenarioError, match=r"^mem\.toml: objects: must have at least 1"):
+        scenario_from_dict(data, "mem.toml")
+    data = _parse(PAPER_2D)
+    data["robot"] = 3
+    with pytest.raises(ScenarioError, match=r"^<scenario>: robot: must be a table, got 3"):
+        scenario_from_dict(data)
+
+
+def test_several_problems_are_counted_in_one_line():
+    text = _apply(PAPER_2D, [("radius = 0.10", "radius = -0.1"), ("dt = 0.05", "dt = -0.05")])
+    with pytest.raises(ScenarioError, match=r"objects\[0\]\.radius: .* \(and 1 more problem\)$"):
+        scenario_from_dict(_parse(text), "two.toml")
+
+
+def test_scenario_is_immutable():
+    s = load_scenario(SCENARIOS / "paper-2d.toml")
+    with pytest.raises(ValueError, match="frozen"):
+        s.explore = None
