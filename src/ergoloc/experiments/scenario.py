@@ -138,6 +138,8 @@ class _ShapeSpec(_Table):
 
 
 class CircleSpec(_ShapeSpec):
+    """``shape = "circle"``: ``center`` [x, y], ``radius``."""
+
     shape: Literal["circle"]
     center: list[float]
     radius: float
@@ -147,6 +149,8 @@ class CircleSpec(_ShapeSpec):
 
 
 class EllipseSpec(_ShapeSpec):
+    """``shape = "ellipse"``: ``center``, semi-axes ``radii``, ``angle`` (rad CCW, default 0)."""
+
     shape: Literal["ellipse"]
     center: list[float]
     radii: list[float]
@@ -157,6 +161,8 @@ class EllipseSpec(_ShapeSpec):
 
 
 class RectangleSpec(_ShapeSpec):
+    """``shape = "rectangle"``: ``center``, full side lengths ``size``, ``angle`` (default 0)."""
+
     shape: Literal["rectangle"]
     center: list[float]
     size: list[float]
@@ -167,6 +173,8 @@ class RectangleSpec(_ShapeSpec):
 
 
 class PolygonSpec(_ShapeSpec):
+    """``shape = "polygon"``: ``vertices`` [[x, y], ...] of a simple polygon."""
+
     shape: Literal["polygon"]
     vertices: list[list[float]]
 
@@ -178,6 +186,8 @@ class PolygonSpec(_ShapeSpec):
 
 
 class SphereSpec(_ShapeSpec):
+    """``shape = "sphere"``: ``center`` [x, y, z], ``radius``."""
+
     shape: Literal["sphere"]
     center: list[float]
     radius: float
@@ -187,6 +197,8 @@ class SphereSpec(_ShapeSpec):
 
 
 class EllipsoidSpec(_ShapeSpec):
+    """``shape = "ellipsoid"``: ``center``, axis-aligned semi-axes ``radii``."""
+
     shape: Literal["ellipsoid"]
     center: list[float]
     radii: list[float]
@@ -196,6 +208,8 @@ class EllipsoidSpec(_ShapeSpec):
 
 
 class BoxSpec(_ShapeSpec):
+    """``shape = "box"``: ``center``, axis-aligned full side lengths ``size``."""
+
     shape: Literal["box"]
     center: list[float]
     size: list[float]
@@ -205,6 +219,8 @@ class BoxSpec(_ShapeSpec):
 
 
 class TorusSpec(_ShapeSpec):
+    """``shape = "torus"``: ``center``, ``major_radius``, ``minor_radius``, axis along z."""
+
     shape: Literal["torus"]
     center: list[float]
     major_radius: float

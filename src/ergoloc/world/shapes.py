@@ -133,10 +133,10 @@ def ellipsoid_boundary_distance(q: np.ndarray, radii: np.ndarray) -> np.ndarray:
     boundary point is ``x_i = r_i^2 y_i / (d_i + s)`` where ``s`` is the root
     of ``F(s) = sum_i (r_i y_i / (d_i + s))^2 - 1`` (decreasing in ``s``).
     The bracket is ``[max(0, max_i (r_i y_i - d_i)), r_max |y| + r_min^2]``
-    (see :func:`_solve_root`).  When every
-    shortest-axis coordinate is zero and ``F(0) <= 0`` the closest point
-    leaves the hyperplane of the other axes: ``s = 0`` and the shortest-axis
-    coordinate of ``x`` follows from ``sum (x_i / r_i)^2 = 1``.
+    (see :func:`_solve_root`).  When every shortest-axis coordinate is zero
+    and ``F(0) <= 0`` the closest point leaves the hyperplane of the other
+    axes: ``s = 0`` and the shortest-axis coordinate of ``x`` follows from
+    ``sum (x_i / r_i)^2 = 1``.
 
     Parameters
     ----------
