@@ -21,16 +21,20 @@ sampling time ``t_i`` with state ``x_i``:
    ``lambda_0``, halve until the simulated cost passes the Armijo test
    ``J(lambda) <= J + armijo lambda dJ/dlambda``.
 
-The action ``u_*(tau)`` replaces the plan on ``[tau - lambda/2, tau + lambda/2]``;
-the control returned for the next ``dt`` is the first step of that plan, and
-the plan becomes the next default control.
+The action ``u_*(tau)`` replaces the plan on ``[tau - lambda/2, tau + lambda/2]``
+for the longest ``lambda`` that passes the test (all candidates are simulated
+in one batch; if none passes, the default plan is kept); the control returned
+for the next ``dt`` is the first step of that plan, and the plan becomes the
+next default control.
 
 Discretization: the plan is piecewise constant on steps of ``dt`` (a step
 partly covered by the action gets the time average of the two controls);
 ``c_k`` of the future are the states at the ends of the ``N = T/dt`` steps,
 each weighted by ``dt``; the adjoint is the exact discrete adjoint of the
 rollout (``rho_j = dJ/dx_j``), and the sensitivity of the cost to the control
-of step ``j`` is ``h(x_j)^T rho_{j+1}``.
+of step ``j`` is ``g_j = h(x_j)^T rho_{j+1}``, a rate per unit time, so ``R``
+and ``alpha_gain`` do not depend on ``dt``.  With ``Omega = g g^T`` step 4
+reduces (Sherman-Morrison) to ``u_* = R^-1 g (g.u_def + alpha_d) / (1 + g^T R^-1 g)``.
 
 Cost scaling.  With the ``1/T``-normalized metric of Eq. 3 the cost, and with
 it ``rho`` and ``alpha_d``, shrinks as the history grows, so that ``R``
@@ -40,11 +44,23 @@ norm of ``sum dt F_k - D phi_k`` of Mathew and Mezic (2011), which has the
 same minimizers at every step but keeps its size as the history grows.
 ``"normalized"`` reproduces Eq. 3 literally.  The full cost is
 
-    J = q s sum_k Lambda_k S_k^2 + w_b sum_j dt b(x_j),
+    J = q s sum_k Lambda_k S_k^2 + w_b D sqrt(s) sum_j dt b(x_j),
     S_k = sum_past dt F_k + sum_{j=1}^N dt F_k(x_j) - D phi_k,
 
 with ``s = 1`` ("elapsed") or ``1/D^2`` ("normalized") and the barrier ``b`` of
-:mod:`ergoloc.ergodic.barrier`.
+:mod:`ergoloc.ergodic.barrier`.  The ergodic gradient is bounded by a
+multiple of ``D sqrt(s)``, so the barrier is scaled alike and keeps the robot
+inside however poor the coverage is.
+
+Defaults, chosen by measurement on ``benchmarks/bench_ergodic.py`` (2-D double
+integrator, dt = 0.1 s, |u| <= 1, Gaussian-mixture target, mean score over
+five starts after 20 s / 100 s): the defaults give 0.0038 / 0.00031
+(dt = 0.05 s: 0.0031 / 0.00028).  Changing one setting: horizon 0.5 s
+0.0065 / 0.00039, 1.0 s 0.0079 / 0.00060; R = 1: 0.0051 / 0.00038, R = 100:
+0.0084 / 0.00051; alpha_gain 5: 0.0060, 40: 0.0054; lambda0 0.2 or 0.5 s:
+0.0041; armijo 0.01: 0.0051 / 0.00044; barrier_weight 30 or 300: 0.0042 or
+0.0050; ``cost_scaling="normalized"``: 0.40 / 0.37, and with R = 1e-7
+0.0064 / 0.00061.
 
 Recommended import::
 
