@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from ergoloc.dynamics import DoubleIntegrator, SingleIntegrator, Unicycle
+from ergoloc.dynamics import ControlAffine, DoubleIntegrator, SingleIntegrator, Unicycle
 from ergoloc.ergodic import CosineBasis, ErgodicSAC, ergodic_metric
 
 
@@ -212,3 +212,36 @@ def test_alternative_settings_also_cover(params):
         if step in (30, 300):
             metrics.append(ctrl.metric)
     assert metrics[1] < 0.3 * metrics[0]
+
+
+class DampedPoint(ControlAffine):
+    """A model that defines only g, h and df/dx: the generic RK4 paths are used."""
+
+    n_state, n_control = 4, 2
+    explore_index = np.arange(2)
+    u_max = np.ones(2)
+    state_names = ("x", "y", "vx", "vy")
+
+    def drift(self, x):
+        return np.concatenate([x[2:], -0.5 * x[2:]])
+
+    def control_matrix(self, x):
+        return np.vstack([np.zeros((2, 2)), np.eye(2)])
+
+    def dfdx(self, x, u):
+        return np.block([[np.zeros((2, 2)), np.eye(2)], [np.zeros((2, 2)), -0.5 * np.eye(2)]])
+
+
+def test_a_generic_control_affine_model_is_controlled():
+    basis = CosineBasis([0, 0], [1, 1], 8)
+    dyn = DampedPoint()
+    ctrl = ErgodicSAC(dyn, basis, 0.1)
+    ctrl.set_target(blob_target(basis, [0.4, 0.6], 0.15))
+    x = dyn.initial_state([0.8, 0.2])
+    ctrl.reset(x)
+    for step in range(1, 301):
+        x = dyn.step(x, ctrl.control(x), 0.1)
+        assert np.all((x[:2] >= 0) & (x[:2] <= 1))
+        if step == 30:
+            early = ctrl.metric
+    assert ctrl.metric < 0.3 * early
