@@ -186,9 +186,11 @@ class SpheroDrive:
         return psi + max(-step, min(step, err))
 
     def acceleration(
-        self, psi: float, psi_cmd: float, speed_cmd: float, v: np.ndarray
-    ) -> np.ndarray:
+        self, psi: float, psi_cmd: float, speed_cmd: float, vx: float, vy: float
+    ) -> tuple[float, float]:
         """Acceleration the drive asks for (see the module docstring).
+
+        Scalar arithmetic: this runs once per physics step.
 
         Parameters
         ----------
@@ -198,14 +200,18 @@ class SpheroDrive:
             Commanded heading (rad).
         speed_cmd : float
             Commanded speed (m/s), ``0 <= speed_cmd``.
-        v : ndarray, shape (2,)
+        vx, vy : float
             Current planar velocity of the shell centre (m/s).
 
         Returns
         -------
-        ndarray, shape (2,)
+        (a_x, a_y) : tuple of float
             Planar acceleration (m/s^2) with norm ``<= max_accel``.
         """
         s_eff = min(speed_cmd, self.max_speed) * max(0.0, math.cos(psi_cmd - psi))
-        target = np.array([s_eff * math.cos(psi), s_eff * math.sin(psi)])
-        return limit_norm((target - v) / self.response_time, self.max_accel)
+        ax = (s_eff * math.cos(psi) - vx) / self.response_time
+        ay = (s_eff * math.sin(psi) - vy) / self.response_time
+        norm = math.hypot(ax, ay)
+        if norm > self.max_accel:
+            ax, ay = ax * self.max_accel / norm, ay * self.max_accel / norm
+        return ax, ay

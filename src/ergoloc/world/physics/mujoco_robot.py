@@ -193,7 +193,7 @@ class MujocoRobot:
         for name, index in self.scene.geom_object.items():
             gid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)
             self._geom_object[gid] = index
-        self._obstacle = self._geom_object != -1
+        self._geom_object_list = self._geom_object.tolist()
         inertia = float(self.model.body_inertia[self._body_id][0])
         r = self.body.radius
         self._torque_gain = (inertia + float(self.model.body_mass[self._body_id]) * r * r) / r
@@ -288,10 +288,13 @@ class MujocoRobot:
         drive = self.drive
         dt = self.dt_physics
         self._psi = drive.slew_heading(self._psi, self._psi_cmd, dt)
-        a = drive.acceleration(self._psi, self._psi_cmd, self._speed_cmd, d.qvel[0:2])
+        qvel = d.qvel
+        ax, ay = drive.acceleration(
+            self._psi, self._psi_cmd, self._speed_cmd, float(qvel[0]), float(qvel[1])
+        )
         k = self._torque_gain
-        d.xfrc_applied[self._body_id, 3] = -k * a[1]
-        d.xfrc_applied[self._body_id, 4] = k * a[0]
+        d.xfrc_applied[self._body_id, 3] = -k * ay
+        d.xfrc_applied[self._body_id, 4] = k * ax
         v_before = d.qvel[0:3].copy()
         mj.mj_step(self.model, d)
         self._n += 1
@@ -303,17 +306,20 @@ class MujocoRobot:
         self._record_contacts(v_before)
 
     def _obstacle_contact(self) -> tuple[int, np.ndarray] | None:
-        """(object index, contact normal (3,)) of a robot-obstacle contact, or None."""
+        """(object index, contact normal (3,)) of a robot-obstacle contact, or None.
+
+        The robot is the only moving body, so every contact involves it and
+        the other geom of a pair is ``geom1 + geom2 - robot``.
+        """
         d = self.data
         if not d.ncon:
             return None
-        geom = d.contact.geom
-        robot = (geom[:, 0] == self._robot_geom) | (geom[:, 1] == self._robot_geom)
-        other = np.where(geom[:, 0] == self._robot_geom, geom[:, 1], geom[:, 0])
-        hits = np.flatnonzero(robot & self._obstacle[other])
-        if not hits.size:
-            return None
-        return int(self._geom_object[other[hits[0]]]), d.contact.frame[hits[0], 0:3].copy()
+        pairs = d.contact.geom.tolist()
+        for i, (g1, g2) in enumerate(pairs):
+            other = g1 + g2 - self._robot_geom
+            if self._geom_object_list[other] != -1:
+                return self._geom_object_list[other], d.contact.frame[i, 0:3].copy()
+        return None
 
     def _record_contacts(self, v_before: np.ndarray) -> None:
         """Update the ground-truth contact latch and bump list after a step."""
@@ -398,7 +404,8 @@ class MujocoRobot:
             while self._next_imu * imu_period <= t + _EPS_T:
                 self._imu_sample()
                 self._next_imu += 1
-            self.tracker.capture(t, self._true_position(), self.rng)
+            if self.tracker.frame_due(t):
+                self.tracker.capture(t, self._true_position(), self.rng)
             self.tracker.deliver(t)
             while self._next_sample * sample_period <= t + _EPS_T:
                 self._sensor_sample(out)
