@@ -1,0 +1,304 @@
+"""Side-by-side comparison of controllers (paper Sec. VII-C, Fig. 6).
+
+``compare`` runs :func:`~ergoloc.experiments.trials.run_trial` for seeds
+``0 .. n-1`` serially, in a local process pool (joblib) or on an existing
+Dask cluster, and summarizes per controller:
+
+- stage 1: ROC AUC (median and interquartile range), Brier score (median),
+  objects found (mean, and the number of trials that found every object);
+- stage 2: success rate (final error <= 0.05 and <= 0.1 rad) with its 95 %
+  Wilson interval, median final translation and rotation errors, median time
+  to converge over the trials that converged, median contacts;
+- for every pair of controllers whether their success intervals overlap (an
+  overlap means the data do not separate them).
+
+Trial results depend only on seed and settings, so the three executors give
+identical summaries.
+
+Recommended import::
+
+    from ergoloc.experiments.compare import compare, summarize, write_compare
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ergoloc.experiments.controllers import CONTROLLERS
+from ergoloc.experiments.metrics import intervals_overlap, wilson_interval
+from ergoloc.experiments.rundir import run_directory, write_json
+from ergoloc.experiments.scenario import load_scenario
+from ergoloc.experiments.trials import STAGES, run_trial
+from ergoloc.viz import plot_comparison_fig6, plot_median_error_bands
+from ergoloc.world.transform import apply
+
+#: Columns of ``trials.csv``.
+TRIAL_COLUMNS = ("scenario", "stage", "controller", "seed", "auc", "iou", "brier",
+                 "objects_found", "objects_total", "contacts", "translation_error",
+                 "rotation_error", "success", "time_to_converge_s", "wall_time_s", "error")
+
+
+def parse_controllers(text: str) -> tuple[str, ...]:
+    """Controller names from a comma-separated list, validated."""
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    bad = [n for n in names if n not in CONTROLLERS]
+    if not names or bad:
+        raise ValueError(f"controllers: must be a comma-separated subset of "
+                         f"{','.join(CONTROLLERS)}, got {text!r}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"controllers: names must not repeat, got {text!r}")
+    return names
+
+
+def _execute(tasks: list[dict], jobs: int, dask_scheduler: str | None,
+             progress: Callable[[int, int], None] | None) -> list[dict]:
+    """Run trials and return their results in task order."""
+    total = len(tasks)
+    results: list[dict | None] = [None] * total
+    done = 0
+    if dask_scheduler is not None:
+        try:
+            from dask.distributed import Client, as_completed
+        except ImportError:
+            raise ValueError("dask_scheduler: needs the optional extra "
+                             "'ergoloc[distributed]'") from None
+        with Client(dask_scheduler) as client:
+            futures = [client.submit(run_trial, **task, pure=False) for task in tasks]
+            index = {f.key: i for i, f in enumerate(futures)}
+            for future in as_completed(futures):
+                results[index[future.key]] = future.result()
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+        return results
+    if jobs == 1:
+        for i, task in enumerate(tasks):
+            results[i] = run_trial(**task)
+            if progress is not None:
+                progress(i + 1, total)
+        return results
+    from joblib import Parallel, delayed
+
+    stream = Parallel(n_jobs=jobs, return_as="generator")(delayed(run_trial)(**t) for t in tasks)
+    for i, result in enumerate(stream):
+        results[i] = result
+        if progress is not None:
+            progress(i + 1, total)
+    return results
+
+
+def compare(scenario_path, *, seeds: int, stage: str = "both",
+            controllers: tuple[str, ...] = CONTROLLERS, jobs: int = 1,
+            dask_scheduler: str | None = None, explore_duration: float | None = None,
+            localize_duration: float | None = None, particles: int | None = None,
+            progress: Callable[[int, int], None] | None = None) -> dict:
+    """Run a comparison and return its summary and raw results.
+
+    Parameters
+    ----------
+    scenario_path : path-like
+    seeds : int >= 1
+        Seeds ``0 .. seeds-1``.
+    stage : {"explore", "localize", "both"}
+    controllers : tuple of str
+    jobs : int >= 1
+        Local worker processes (joblib); ignored with ``dask_scheduler``.
+    dask_scheduler : str, optional
+        Address of a running Dask scheduler, e.g. ``tcp://127.0.0.1:8786``.
+    explore_duration, localize_duration, particles : optional overrides
+    progress : callable, optional
+        ``progress(done, total)`` as trials finish.
+
+    Returns
+    -------
+    dict
+        ``summary`` (see :func:`summarize`), ``trials`` (per-seed results).
+    """
+    if int(seeds) != seeds or seeds < 1:
+        raise ValueError(f"seeds: must be an integer >= 1, got {seeds}")
+    if stage not in STAGES:
+        raise ValueError(f"stage: must be one of {', '.join(STAGES)}, got {stage!r}")
+    if int(jobs) != jobs or jobs < 1:
+        raise ValueError(f"jobs: must be an integer >= 1, got {jobs}")
+    scenario = load_scenario(scenario_path)
+    if stage != "explore" and scenario.localize is None:
+        raise ValueError(f"{scenario_path}: localize: stage {stage!r} needs a [localize] "
+                         "section")
+    tasks = [dict(scenario_path=str(scenario_path), seed=s, stage=stage,
+                  controllers=tuple(controllers), explore_duration=explore_duration,
+                  localize_duration=localize_duration, particles=particles, panels=(s == 0))
+             for s in range(int(seeds))]
+    trials = _execute(tasks, int(jobs), dask_scheduler, progress)
+    return {"summary": summarize(trials, controllers, scenario.name, stage), "trials": trials}
+
+
+def _median(values) -> float | None:
+    vals = [float(v) for v in values if v is not None]
+    return float(np.median(vals)) if vals else None
+
+
+def _quartiles(values) -> list[float] | None:
+    vals = [float(v) for v in values if v is not None]
+    return [float(q) for q in np.percentile(vals, [25, 75])] if vals else None
+
+
+def summarize(trials: list[dict], controllers, scenario: str, stage: str) -> dict:
+    """Per-controller statistics of a comparison (see the module docstring)."""
+    rows = [row for trial in trials for row in trial["rows"]]
+    failures = [{k: row[k] for k in ("stage", "controller", "seed", "error")}
+                for row in rows if "error" in row]
+    out: dict = {"scenario": scenario, "stage": stage, "seeds": len(trials),
+                 "controllers": list(controllers), "failures": failures}
+    if stage in ("explore", "both"):
+        explore_rows = {c: [r for r in rows if r["stage"] == "explore" and r["controller"] == c
+                            and "error" not in r] for c in controllers}
+        out["explore"] = {c: _explore_summary(rs) for c, rs in explore_rows.items()}
+    if stage in ("localize", "both"):
+        loc_rows = {c: [r for r in rows if r["stage"] == "localize" and r["controller"] == c
+                        and "error" not in r] for c in controllers}
+        summary = {c: _localize_summary(rs) for c, rs in loc_rows.items()}
+        out["localize"] = summary
+        out["localize_overlaps"] = [
+            {"a": a, "b": b, "overlap": intervals_overlap(summary[a]["success_interval"],
+                                                          summary[b]["success_interval"])}
+            for a, b in itertools.combinations(controllers, 2)]
+    return out
+
+
+def _explore_summary(rows: list[dict]) -> dict:
+    found = [r["objects_found"] for r in rows]
+    return {
+        "trials": len(rows),
+        "auc_median": _median(r["auc"] for r in rows),
+        "auc_iqr": _quartiles(r["auc"] for r in rows),
+        "brier_median": _median(r["brier"] for r in rows),
+        "objects_found_mean": float(np.mean(found)) if found else None,
+        "all_objects_found": sum(r["objects_found"] == r["objects_total"] for r in rows),
+        "contacts_median": _median(r["contacts"] for r in rows),
+    }
+
+
+def _localize_summary(rows: list[dict]) -> dict:
+    k = sum(bool(r["success"]) for r in rows)
+    converged = [r["time_to_converge_s"] for r in rows if r["time_to_converge_s"] is not None]
+    return {
+        "trials": len(rows),
+        "successes": k,
+        "success_rate": k / len(rows) if rows else None,
+        "success_interval": list(wilson_interval(k, len(rows))),
+        "translation_error_median": _median(r["translation_error"] for r in rows),
+        "rotation_error_median": _median(r["rotation_error"] for r in rows),
+        "time_to_converge_median_s": _median(converged),
+        "converged": len(converged),
+        "contacts_median": _median(r["contacts"] for r in rows),
+    }
+
+
+def _fmt(value, spec: str = ".3f") -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def summary_markdown(summary: dict) -> str:
+    """The summary as a Markdown report."""
+    lines = [f"# Comparison on {summary['scenario']} ({summary['seeds']} seeds, "
+             f"stage {summary['stage']})", ""]
+    if "explore" in summary:
+        lines += ["## Stage 1: model construction", "",
+                  "| controller | AUC median | AUC IQR | Brier median | objects found (mean) "
+                  "| all found | contacts (median) |", "|---|---|---|---|---|---|---|"]
+        for c, s in summary["explore"].items():
+            iqr = s["auc_iqr"]
+            lines.append(f"| {c} | {_fmt(s['auc_median'])} | "
+                         f"{'-' if iqr is None else f'{iqr[0]:.3f}-{iqr[1]:.3f}'} | "
+                         f"{_fmt(s['brier_median'], '.4f')} | "
+                         f"{_fmt(s['objects_found_mean'], '.2f')} | "
+                         f"{s['all_objects_found']}/{s['trials']} | "
+                         f"{_fmt(s['contacts_median'], '.0f')} |")
+        lines.append("")
+    if "localize" in summary:
+        lines += ["## Stage 2: localization (success: error <= 0.05 and <= 0.1 rad at the end)",
+                  "", "| controller | success | 95 % Wilson interval | translation error (median) "
+                  "| rotation error (median, rad) | time to converge (median s, n) "
+                  "| contacts (median) |", "|---|---|---|---|---|---|---|"]
+        for c, s in summary["localize"].items():
+            lo, hi = s["success_interval"]
+            lines.append(f"| {c} | {s['successes']}/{s['trials']} | {lo:.2f}-{hi:.2f} | "
+                         f"{_fmt(s['translation_error_median'], '.4f')} | "
+                         f"{_fmt(s['rotation_error_median'], '.4f')} | "
+                         f"{_fmt(s['time_to_converge_median_s'], '.1f')} ({s['converged']}) | "
+                         f"{_fmt(s['contacts_median'], '.0f')} |")
+        lines.append("")
+        for pair in summary["localize_overlaps"]:
+            verdict = ("overlap: the data do not separate them" if pair["overlap"]
+                       else "do not overlap")
+            lines.append(f"- {pair['a']} vs {pair['b']}: success intervals {verdict}.")
+        lines.append("")
+    if summary["failures"]:
+        lines += ["## Failed runs", ""]
+        lines += [f"- {f['stage']} / {f['controller']} / seed {f['seed']}: {f['error']}"
+                  for f in summary["failures"]]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _trial_table(trials: list[dict]) -> list[list]:
+    table = []
+    for trial in trials:
+        for row in trial["rows"]:
+            table.append(["" if row.get(c) is None else row.get(c) for c in TRIAL_COLUMNS])
+    return table
+
+
+def write_compare(result: dict, out, scenario_path, *, figures: bool = True) -> Path:
+    """Write ``summary.json``, ``summary.md``, ``trials.csv`` and the figures."""
+    summary, trials = result["summary"], result["trials"]
+    with run_directory(out) as tmp:
+        write_json(tmp / "summary.json", summary)
+        (tmp / "summary.md").write_text(summary_markdown(summary))
+        import csv
+
+        with open(tmp / "trials.csv", "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(TRIAL_COLUMNS)
+            writer.writerows(_trial_table(trials))
+        if figures:
+            _compare_figures(trials, load_scenario(scenario_path), tmp)
+    return Path(out)
+
+
+def _compare_figures(trials: list[dict], scenario, tmp: Path) -> None:
+    panels = next((t["panels"] for t in trials if "panels" in t), None)
+    loc = scenario.localize
+    if panels is not None and panels["explore"] and panels["localize"] and scenario.dim == 2:
+        names = [c for c in panels["explore"] if c in panels["localize"]]
+        outlines = scenario.environment().outlines()
+        true_outlines = scenario.moved_environment().outlines()
+        centre = scenario.domain.centre
+        model_panels = {c: {**panels["explore"][c], "outlines": outlines} for c in names}
+        loc_panels = {}
+        for c in names:
+            p = panels["localize"][c]
+            belief = [] if p["particles"] is None else [
+                [apply(th, o, centre) for o in outlines] for th in p["particles"]]
+            loc_panels[c] = {"belief_outlines": belief, "true_outlines": true_outlines,
+                             "trajectory": p["trajectory"], "eid": p["eid"]}
+        plot_comparison_fig6(tmp / "fig6_comparison.png", model_panels, loc_panels,
+                             scenario.domain.lower, scenario.domain.upper, loc.search_lower,
+                             loc.search_upper, title=f"{scenario.name}: seed 0")
+    series = [t["series"] for t in trials if t["series"]]
+    if series:
+        names = [c for c in series[0] if all(c in s for s in series)]
+        if names:
+            t = series[0][names[0]]["t"]
+            metrics = {label: {c: np.stack([s[c][key] for s in series]) for c in names}
+                       for label, key in (("translation error", "translation_error"),
+                                          ("rotation error (rad)", "rotation_error"))}
+            plot_median_error_bands(tmp / "error_bands.png", t, metrics,
+                                    thresholds={"translation error": 0.05,
+                                                "rotation error (rad)": 0.1},
+                                    title=f"{scenario.name}: median error, IQR bands "
+                                          f"({len(series)} seeds)")
