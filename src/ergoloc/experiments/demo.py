@@ -1,0 +1,74 @@
+"""The end-to-end demo: stage 1 then stage 2 on the paper's scenario.
+
+Stage 1 explores ``scenarios/paper-2d.toml`` (a circle, a square and an
+oval, paper Sec. VII) and freezes the learned model; stage 2 localizes the
+moved environment with that model.  Outputs go to ``<out>/explore`` and
+``<out>/localize`` plus ``<out>/summary.json``.  A previous demo directory at
+``out`` is replaced only once the new one is complete.
+
+Recommended import::
+
+    from ergoloc.experiments.demo import run_demo
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+from ergoloc.experiments.explore import explore, write_explore
+from ergoloc.experiments.localize import localize, write_localize
+from ergoloc.experiments.rundir import write_json
+from ergoloc.experiments.scenario import load_scenario
+
+#: The scenario of the demo, relative to the project root.
+DEMO_SCENARIO = Path("scenarios") / "paper-2d.toml"
+
+
+def run_demo(out="runs/demo", *, scenario_path=DEMO_SCENARIO, seed: int = 0,
+             progress: Callable[[str, int, int], None] | None = None) -> dict:
+    """Run both stages and write the demo directory.
+
+    Parameters
+    ----------
+    out : path-like
+        Demo directory (replaced when complete).
+    scenario_path : path-like
+    seed : int
+    progress : callable, optional
+        ``progress(stage, step, steps)``.
+
+    Returns
+    -------
+    dict
+        The summary written to ``summary.json``: the stage metrics.
+    """
+    scenario = load_scenario(scenario_path)
+    target = Path(out)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"out: {str(target)!r} exists and is not a directory")
+
+    def stage_progress(stage: str):
+        return None if progress is None else (lambda i, n: progress(stage, i, n))
+
+    stage1 = explore(scenario, seed=seed, progress=stage_progress("explore"))
+    stage2 = localize(scenario, stage1.model, seed=seed, progress=stage_progress("localize"))
+    tmp = target.parent / f".{target.name}.{secrets.token_hex(6)}.tmp"
+    tmp.mkdir()
+    try:
+        write_explore(stage1, tmp / "explore")
+        write_localize(stage2, tmp / "localize")
+        summary = {"scenario": scenario.name, "seed": int(seed), "explore": stage1.metrics,
+                   "localize": stage2.metrics}
+        write_json(tmp / "summary.json", summary)
+        if target.exists():
+            shutil.rmtree(target)
+        os.replace(tmp, target)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return summary
