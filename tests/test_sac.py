@@ -245,3 +245,18 @@ def test_a_generic_control_affine_model_is_controlled():
         if step == 30:
             early = ctrl.metric
     assert ctrl.metric < 0.3 * early
+
+
+# Without the excursion rule of the line search each of these runs leaves the box by 1-3 cm.
+@pytest.mark.parametrize(("centre", "dt"), [((0.5, 0.98), 0.1), ((0.03, 0.03), 0.05),
+                                            ((0.98, 0.3), 0.1)])
+def test_unicycle_stays_inside_when_the_target_lies_on_a_wall(centre, dt):
+    basis = CosineBasis([0, 0], [1.2, 1.2], 10)
+    dyn = Unicycle()
+    ctrl = ErgodicSAC(dyn, basis, dt)
+    ctrl.set_target(blob_target(basis, 1.2 * np.array(centre), 0.06))
+    x = dyn.initial_state([0.6, 0.6])
+    ctrl.reset(x)
+    for _ in range(int(round(60 / dt))):
+        x = dyn.step(x, ctrl.control(x), dt)
+        assert np.all((x[:2] >= 0) & (x[:2] <= 1.2)), x

@@ -27,6 +27,14 @@ in one batch; if none passes, the default plan is kept); the control returned
 for the next ``dt`` is the first step of that plan, and the plan becomes the
 next default control.
 
+Staying inside.  The barrier is soft, and a quadratic penalty is weak for
+small violations, so the line search also compares the largest predicted
+distance outside the box: a candidate may not predict a larger excursion
+than the default plan, and when the default plan leaves the box the candidate
+with the smallest excursion is applied even if it fails the Armijo test.
+Every applied plan is thus predicted inside the box whenever its default plan
+was, up to the nominal step appended at the end of the horizon.
+
 Discretization: the plan is piecewise constant on steps of ``dt`` (a step
 partly covered by the action gets the time average of the two controls);
 ``c_k`` of the future are the states at the ends of the ``N = T/dt`` steps,
@@ -319,6 +327,11 @@ class ErgodicSAC:
             cost += barrier * (excess * excess).sum(axis=(-1, -2))
         return cost
 
+    def _excursion(self, pos: np.ndarray) -> np.ndarray:
+        """Largest distance outside the box over positions ``(..., N, v)``, shape ``(...)``."""
+        outside = np.maximum(self.basis.lower - pos, pos - self.basis.upper)
+        return np.maximum(outside.max(axis=(-1, -2)), 0.0)
+
     def _cost_and_forcing(self, offset, weight, barrier, states) -> tuple[float, np.ndarray]:
         """Cost of ``states[1:]`` and its direct gradients ``a_j`` (shape ``(N + 1, n)``)."""
         pos = states[1:, self._explore]
@@ -420,16 +433,26 @@ class ErgodicSAC:
         action = np.minimum(np.maximum(u_star[j], -dyn.u_max), dyn.u_max)
         slope = float(g[j] @ (action - u_def[j]))
 
-        # 7: line search on the application duration, all candidates in one batch.
+        # 7: line search on the application duration, all candidates in one batch; a
+        # candidate may not predict a larger excursion out of the box than u_def.
         plan, predicted = u_def, states
         if slope < 0:
             trials = u_def + self._fractions[j][:, :, None] * (action - u_def)
             trial_states = dyn.rollout_batch(x, trials, dt)
-            trial_cost = self._cost(offset, weight, barrier, trial_states[:, 1:, self._explore])
+            trial_pos = trial_states[:, 1:, self._explore]
+            trial_cost = self._cost(offset, weight, barrier, trial_pos)
+            excursion = self._excursion(states[1:, self._explore])
+            trial_excursion = self._excursion(trial_pos)
             bound = cost0 + (self.armijo * slope) * self._durations[j]
-            passed = np.flatnonzero(trial_cost <= bound)
+            passed = np.flatnonzero((trial_cost <= bound) & (trial_excursion <= excursion))
             if passed.size:
-                plan, predicted = trials[passed[0]], trial_states[passed[0]]
+                choice = int(passed[0])
+            elif trial_excursion.min() < excursion:
+                choice = int(np.argmin(trial_excursion))
+            else:
+                choice = None
+            if choice is not None:
+                plan, predicted = trials[choice], trial_states[choice]
         self._plan = plan
         self._predicted = predicted
         self._t += dt
