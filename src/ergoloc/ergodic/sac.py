@@ -214,6 +214,8 @@ class ErgodicSAC:
         self._fractions, self._durations = self._insertion_fractions()
         self._phik: np.ndarray | None = None
         self._nominal = np.asarray(dynamics.nominal_control, dtype=float)
+        if np.any(np.abs(self._nominal) > dynamics.u_max):
+            raise ValueError("dynamics: nominal_control must lie within the input bounds u_max")
         self._clear(0.0)
 
     def _insertion_fractions(self) -> tuple[np.ndarray, np.ndarray]:
