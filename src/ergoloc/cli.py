@@ -11,14 +11,27 @@ Recommended import::
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
 from typer.core import TyperCommand
 
+from ergoloc.experiments.compare import compare, parse_controllers, summary_markdown, write_compare
+from ergoloc.experiments.controllers import CONTROLLERS
 from ergoloc.experiments.cover import load_density, run_cover
+from ergoloc.experiments.demo import default_scenario, run_demo
+from ergoloc.experiments.explore import explore, write_explore
+from ergoloc.experiments.localize import localize, write_localize
+from ergoloc.experiments.predict import load_model, predict_points
+from ergoloc.experiments.rundir import check_target
+from ergoloc.experiments.scenario import load_scenario
+from ergoloc.experiments.sweeps import transform_sweep, write_sweep
 
 app = typer.Typer(help="Ergodic active sensing and localization (Abraham et al., RSS 2018).",
                   no_args_is_help=True, add_completion=False)
@@ -73,6 +86,29 @@ def parse_vector(name: str, text: str | None) -> list[float] | None:
         raise ValueError(f"{name}: expected numbers, got {text!r}") from None
 
 
+@contextlib.contextmanager
+def progress_bar(label: str) -> Iterator[Callable[[int, int], None]]:
+    """A rich progress bar, yielded as a ``progress(step, steps)`` callback.
+
+    The bar appears on the first call and is removed when the block ends.
+    """
+    bar = Progress(TextColumn(label), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+                   TimeRemainingColumn(), transient=True)
+    tasks: list = []
+
+    def progress(step: int, steps: int) -> None:
+        if not tasks:
+            bar.start()
+            tasks.append(bar.add_task(label, total=steps))
+        bar.update(tasks[0], completed=step)
+
+    try:
+        yield progress
+    finally:
+        if tasks:
+            bar.stop()
+
+
 def _fail(message: str) -> None:
     typer.echo(f"Error: {message}", err=True)
     raise typer.Exit(code=2)
@@ -102,29 +138,210 @@ def cover(
     out: Annotated[Path, typer.Option(help="Run directory to create.")] = Path("cover_run"),
 ) -> None:
     """Ergodic coverage of a density by a simulated robot (paper Algorithm 1)."""
-    bar = Progress(TextColumn("cover"), BarColumn(),
-                   TextColumn("{task.completed}/{task.total} steps"), TimeRemainingColumn(),
-                   transient=True)
-    tasks = []
-
-    def progress(step: int, steps: int) -> None:
-        if not tasks:
-            bar.start()
-            tasks.append(bar.add_task("cover", total=steps))
-        bar.update(tasks[0], completed=step)
-
-    try:
-        dens = None if density is None else load_density(density)
-        bound = parse_vector("u_max", u_max)
-        metrics = run_cover(
-            out, density=dens, lower=parse_vector("lower", lower),
-            upper=parse_vector("upper", upper), dynamics=dynamics, dt=dt,
-            u_max=None if bound is None else (bound[0] if len(bound) == 1 else bound),
-            duration=duration, x0=parse_vector("x0", x0), seed=seed, progress=progress)
-    except ValueError as err:
-        _fail(str(err))
-    finally:
-        if tasks:
-            bar.stop()
+    with progress_bar("cover") as progress:
+        try:
+            dens = None if density is None else load_density(density)
+            bound = parse_vector("u_max", u_max)
+            metrics = run_cover(
+                out, density=dens, lower=parse_vector("lower", lower),
+                upper=parse_vector("upper", upper), dynamics=dynamics, dt=dt,
+                u_max=None if bound is None else (bound[0] if len(bound) == 1 else bound),
+                duration=duration, x0=parse_vector("x0", x0), seed=seed, progress=progress)
+        except ValueError as err:
+            _fail(str(err))
     typer.echo(f"ergodic metric {metrics['ergodic_metric']:.3g} after {metrics['steps']} steps, "
                f"{metrics['step_ms_median']:.3f} ms/step (median); wrote {out}")
+
+
+ScenarioOption = Annotated[Path, typer.Option(help="Scenario TOML file.")]
+SeedOption = Annotated[int, typer.Option(help="Trial seed (sensor noise, learner, "
+                                              "filter, controller randomness).")]
+ControllerOption = Annotated[str, typer.Option(
+    help="ergodic | eer | random | lawnmower.")]
+
+
+def _load(path: Path):
+    return load_scenario(path)
+
+
+def demo_table(summary: dict) -> Table:
+    """The demo's two stages as a rich table."""
+    e, lo = summary["explore"], summary["localize"]
+    table = Table(title=f"ergoloc demo: {summary['scenario']}, seed {summary['seed']}")
+    table.add_column("stage")
+    table.add_column("result")
+    table.add_column("wall time", justify="right")
+    auc = "n/a" if e["auc"] is None else f"{e['auc']:.3f}"
+    table.add_row("1: model construction",
+                  f"AUC {auc}, Brier {e['brier']:.4f}, objects found "
+                  f"{e['objects_found']}/{e['objects_total']}, {e['contacts']} contacts",
+                  f"{e['wall_time_s']:.1f} s")
+    est = ", ".join(f"{v:.3f}" for v in lo["theta_est"])
+    true = ", ".join(f"{v:.3f}" for v in lo["theta_true"])
+    table.add_row("2: localization",
+                  f"theta [{est}] vs true [{true}]: error {lo['translation_error']:.4f}, "
+                  f"{lo['rotation_error']:.4f} rad; converged at {lo['time_to_converge_s']} s",
+                  f"{lo['wall_time_s']:.1f} s")
+    return table
+
+
+@app.command("explore")
+def explore_command(
+    scenario: ScenarioOption,
+    out: Annotated[Path, typer.Option(help="Run directory to create.")],
+    seed: SeedOption = 0,
+    duration: Annotated[float | None, typer.Option(
+        help="Simulated seconds (default: the scenario's explore.duration).")] = None,
+    learner: Annotated[str | None, typer.Option(
+        help="svm | gp | kernel (default: the scenario's explore.learner).")] = None,
+    controller: ControllerOption = "ergodic",
+) -> None:
+    """Stage 1: explore and learn the contact likelihood p(y=1|s) (paper Algorithm 2)."""
+    try:
+        check_target(out)
+        sc = _load(scenario)
+        with progress_bar("explore") as progress:
+            result = explore(sc, seed=seed, duration=duration, learner=learner,
+                             controller=controller, progress=progress)
+        write_explore(result, out)
+    except ValueError as err:
+        _fail(str(err))
+    m = result.metrics
+    auc = "n/a" if m["auc"] is None else f"{m['auc']:.3f}"
+    typer.echo(f"AUC {auc}, Brier {m['brier']:.4f}, IoU {m['iou']:.3f}, objects found "
+               f"{m['objects_found']}/{m['objects_total']}, {m['contacts']} contacts in "
+               f"{m['samples']} samples, {m['wall_time_s']:.1f} s wall; wrote {out}")
+
+
+@app.command("predict")
+def predict_command(
+    model: Annotated[Path, typer.Option(help="model.npz written by `ergoloc explore`.")],
+    points: Annotated[Path, typer.Option(
+        help="CSV of points, one per row: x,y[,z], no header.")],
+) -> None:
+    """Print p(y=1|s) of a frozen model at each point, one number a line."""
+    try:
+        values = predict_points(model, points)
+    except ValueError as err:
+        _fail(str(err))
+    typer.echo("\n".join(f"{v:.6g}" for v in values))
+
+
+@app.command("localize")
+def localize_command(
+    scenario: ScenarioOption,
+    model: Annotated[Path, typer.Option(help="model.npz written by `ergoloc explore`.")],
+    out: Annotated[Path, typer.Option(help="Run directory to create.")],
+    seed: SeedOption = 0,
+    duration: Annotated[float | None, typer.Option(
+        help="Simulated seconds (default: the scenario's localize.duration).")] = None,
+    particles: Annotated[int | None, typer.Option(
+        help="Particles (default: the scenario's localize.particles).")] = None,
+    controller: ControllerOption = "ergodic",
+) -> None:
+    """Stage 2: localize the moved environment with the model (paper Algorithm 3)."""
+    try:
+        check_target(out)
+        sc = _load(scenario)
+        frozen = load_model(model)
+        with progress_bar("localize") as progress:
+            result = localize(sc, frozen, seed=seed, duration=duration, particles=particles,
+                              controller=controller, progress=progress)
+        write_localize(result, out)
+    except ValueError as err:
+        _fail(str(err))
+    m = result.metrics
+    est = ", ".join(f"{v:.3f}" for v in m["theta_est"])
+    typer.echo(f"theta_est [{est}] (true {m['theta_true']}), translation error "
+               f"{m['translation_error']:.4f}, rotation error {m['rotation_error']:.4f} rad, "
+               f"converged at {m['time_to_converge_s']} s, {m['wall_time_s']:.1f} s wall; "
+               f"wrote {out}")
+
+
+@app.command("demo")
+def demo_command(
+    out: Annotated[Path, typer.Option(help="Demo directory (replaced when done).")] = Path(
+        "runs/demo"),
+    seed: SeedOption = 0,
+) -> None:
+    """Stage 1 then stage 2 on the paper's three-object scenario; prints a summary."""
+    bars: dict = {}
+    with contextlib.ExitStack() as stack:
+        def progress(stage: str, step: int, steps: int) -> None:
+            if stage not in bars:
+                bars[stage] = stack.enter_context(progress_bar(stage))
+            bars[stage](step, steps)
+
+        try:
+            summary = run_demo(out, scenario_path=default_scenario(), seed=seed,
+                               progress=progress)
+        except ValueError as err:
+            _fail(str(err))
+    Console().print(demo_table(summary))
+    typer.echo(f"wrote {out}")
+
+
+@app.command("compare")
+def compare_command(
+    scenario: ScenarioOption,
+    seeds: Annotated[int, typer.Option(help="Number of seeds (0 .. N-1).")],
+    out: Annotated[Path, typer.Option(help="Run directory to create.")],
+    stage: Annotated[str, typer.Option(help="explore | localize | both.")] = "both",
+    controllers: Annotated[str, typer.Option(
+        help="Comma-separated controllers.")] = ",".join(CONTROLLERS),
+    jobs: Annotated[int, typer.Option(help="Local worker processes (joblib).")] = 1,
+    dask_scheduler: Annotated[str | None, typer.Option(
+        help="Run the trials on a Dask cluster at this address, e.g. "
+             "tcp://127.0.0.1:8786.")] = None,
+    explore_duration: Annotated[float | None, typer.Option(
+        help="Override explore.duration (s).")] = None,
+    localize_duration: Annotated[float | None, typer.Option(
+        help="Override localize.duration (s).")] = None,
+    particles: Annotated[int | None, typer.Option(
+        help="Override localize.particles.")] = None,
+) -> None:
+    """Compare controllers on the same seeds in both stages (paper Sec. VII-C, Fig. 6)."""
+    try:
+        check_target(out)
+        names = parse_controllers(controllers)
+        with progress_bar("trials") as progress:
+            result = compare(scenario, seeds=seeds, stage=stage, controllers=names, jobs=jobs,
+                             dask_scheduler=dask_scheduler, explore_duration=explore_duration,
+                             localize_duration=localize_duration, particles=particles,
+                             progress=progress)
+        write_compare(result, out, scenario)
+    except ValueError as err:
+        _fail(str(err))
+    typer.echo(summary_markdown(result["summary"]))
+    typer.echo(f"wrote {out}")
+
+
+@app.command("sweep")
+def sweep_command(
+    scenario: ScenarioOption,
+    model: Annotated[Path, typer.Option(help="model.npz written by `ergoloc explore`.")],
+    out: Annotated[Path, typer.Option(help="Run directory to create.")],
+    n: Annotated[int, typer.Option(help="Number of transforms drawn from the prior.")] = 20,
+    seed: SeedOption = 0,
+    duration: Annotated[float | None, typer.Option(
+        help="Simulated seconds per run (default: localize.duration).")] = None,
+    particles: Annotated[int | None, typer.Option(help="Particles per run.")] = None,
+    jobs: Annotated[int, typer.Option(help="Local worker processes (joblib).")] = 1,
+) -> None:
+    """Stage 2 over many true transforms drawn from the prior, with one model."""
+    try:
+        check_target(out)
+        sc = _load(scenario)
+        frozen = load_model(model)
+        with progress_bar("transforms") as progress:
+            result = transform_sweep(sc, frozen, n=n, seed=seed, duration=duration,
+                                     particles=particles, jobs=jobs, progress=progress)
+        write_sweep(result, out)
+    except ValueError as err:
+        _fail(str(err))
+    s = result["summary"]
+    lo, hi = s["success_interval"]
+    typer.echo(f"success {s['successes']}/{s['n']} (95 % Wilson {lo:.2f}-{hi:.2f}), median "
+               f"errors {s['translation_error_median']:.4f} / {s['rotation_error_median']:.4f} "
+               f"rad, median time to converge {s['time_to_converge_median_s']} s "
+               f"({s['converged']} converged); wrote {out}")

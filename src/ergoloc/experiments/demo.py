@@ -28,6 +28,19 @@ from ergoloc.experiments.scenario import load_scenario
 DEMO_SCENARIO = Path("scenarios") / "paper-2d.toml"
 
 
+def default_scenario() -> Path:
+    """The demo scenario: ``scenarios/paper-2d.toml`` in the working directory, else in the
+    source checkout this package is installed from."""
+    here = DEMO_SCENARIO
+    if here.is_file():
+        return here
+    checkout = Path(__file__).resolve().parents[3] / DEMO_SCENARIO
+    if checkout.is_file():
+        return checkout
+    raise ValueError(f"scenario: {str(DEMO_SCENARIO)!r} not found; run from the project "
+                     "directory or pass a scenario")
+
+
 def run_demo(out="runs/demo", *, scenario_path=DEMO_SCENARIO, seed: int = 0,
              progress: Callable[[str, int, int], None] | None = None) -> dict:
     """Run both stages and write the demo directory.

@@ -44,7 +44,7 @@ from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import integer_seed, trial_streams
 from ergoloc.grids import grid_points
-from ergoloc.models import GridModel, make_model
+from ergoloc.models import LEARNERS, GridModel, make_model
 from ergoloc.viz import animate_model_building, plot_likelihood_map, plot_likelihood_slices
 
 #: Cells per axis of the grid on which stage 1 is scored, by dimension.
@@ -147,6 +147,8 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
     if not duration > 0:
         raise ValueError(f"duration: must be > 0, got {duration}")
     learner = cfg.learner if learner is None else learner
+    if learner not in LEARNERS:
+        raise ValueError(f"learner: must be one of {', '.join(LEARNERS)}, got {learner!r}")
     streams = trial_streams(seed, "explore")
     lower, upper = np.asarray(scenario.domain.lower), np.asarray(scenario.domain.upper)
     dim = scenario.dim

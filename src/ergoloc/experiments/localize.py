@@ -183,7 +183,7 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
                 eid = eid_grid()
                 ctrl.inform(density=eid)
                 next_eid += loc.eid_period
-            t.append(obs.t)
+            t.append(round(obs.t, 9))
             est.append(pf.estimate()[0])
             ess.append(pf.ess)
             pos.append(obs.position)
