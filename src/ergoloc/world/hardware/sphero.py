@@ -18,8 +18,10 @@ over a :class:`SpheroTransport`, which talks to the robot through spherov2's
 - collisions: ``api.register_event(EventType.on_collision, listener)``;
   spherov2 calls the listener in a new thread with the API as argument;
 - pose: by default the robot's own locator, ``api.get_location()`` (cm,
-  ``x`` to the right of and ``y`` along the aim, from where the program
-  started), placed at the start position ``x0`` given by the user.  spherov2
+  ``x`` to the right of and ``y`` along the aim), placed at the start
+  position ``x0`` given by the user.  spherov2 zeroes the locator when the
+  API connects, so ``x0`` is where the robot stood at connection, and a
+  later ``reset()`` on the same connection does not move that origin.  spherov2
   stores each streamed locator packet as a new dict, so a new object means
   a new pose (the staleness check).  An external tracker (the paper used an
   overhead camera) can be plugged in as ``pose_source``: a callable
