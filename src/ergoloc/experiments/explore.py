@@ -39,7 +39,7 @@ import numpy as np
 from ergoloc.baselines import prediction_entropy
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.metrics import model_scores, objects_found
-from ergoloc.experiments.robots import ground_truth, make_robot
+from ergoloc.experiments.robots import contact_margin, ground_truth, make_robot
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import integer_seed, trial_streams
@@ -76,6 +76,10 @@ class ExploreResult:
         The frozen model on the scenario's model grid.
     frames : list of (float, ndarray)
         ``(t, likelihood grid)`` after each refit, for the animation.
+    contact_margin : float
+        Distance outside an object at which the sensor fires (0 for the
+        ``overlap`` sensor, the body radius for collision sensing); the truth
+        of the scores is the objects grown by it.
     metrics : dict
     """
 
@@ -90,6 +94,7 @@ class ExploreResult:
     estimator: object
     model: GridModel
     frames: list = field(default_factory=list)
+    contact_margin: float = 0.0
     metrics: dict = field(default_factory=dict)
 
 
@@ -203,6 +208,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
             refit()
         positions = np.concatenate(sample_pos) if sample_pos else np.zeros((0, dim))
         true_contact, objects = ground_truth(robot, scenario, "explore", positions)
+        margin = contact_margin(robot)
     finally:
         robot.close()
     if not fitted:
@@ -218,7 +224,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
             estimator, lower, upper, grid_shape, scenario=scenario.name, learner=learner,
             metadata={"seed": int(seed), "controller": controller, "duration": duration,
                       "uniform_weight": cfg.uniform_weight}),
-        frames=_thin(frames))
+        frames=_thin(frames), contact_margin=margin)
     result.metrics = _explore_metrics(result, objects, wall, duration)
     return result
 
@@ -235,13 +241,20 @@ def _thin(frames: list) -> list:
 
 
 def evaluation_likelihood(result: ExploreResult) -> tuple[np.ndarray, np.ndarray]:
-    """The final likelihood and the true occupancy on the evaluation grid (image convention)."""
+    """The final likelihood and the true occupancy on the evaluation grid (image convention).
+
+    Occupancy is the objects grown by the run's contact margin.
+    """
     sc = result.scenario
     shape = (EVALUATION_GRID[sc.dim],) * sc.dim
     pts = grid_points(sc.domain.lower, sc.domain.upper, shape)
     likelihood = result.estimator.contact_likelihood(pts).reshape(shape)
-    occupancy = sc.environment().contains(pts).reshape(shape)
-    return likelihood, occupancy
+    env = sc.environment()
+    if result.contact_margin > 0:
+        occupancy = env.signed_distance(pts) <= result.contact_margin
+    else:
+        occupancy = env.contains(pts)
+    return likelihood, occupancy.reshape(shape)
 
 
 def _explore_metrics(result: ExploreResult, objects: np.ndarray, wall: float,
@@ -262,6 +275,7 @@ def _explore_metrics(result: ExploreResult, objects: np.ndarray, wall: float,
         "true_contacts": int(result.true_contact.sum()),
         "samples": int(result.readings.size),
         "uniform_weight": result.scenario.explore.uniform_weight,
+        "contact_margin": result.contact_margin,
         "sim_time_s": float(duration),
         "wall_time_s": float(wall),
     }

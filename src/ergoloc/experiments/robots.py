@@ -66,6 +66,25 @@ def make_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generator,
                      "run it with the hardware loop, not the simulator")
 
 
+def contact_margin(robot) -> float:
+    """How far outside an object the sensing point is when the sensor fires.
+
+    The kinematic ``overlap`` sensor fires inside objects (margin 0).  A rolling
+    robot that senses collisions never enters an object: its centre, the
+    tracked position, stops one body radius outside.  Stage 1 is scored
+    against the objects grown by this margin, the set the sensor can report.
+
+    Returns
+    -------
+    float
+        Margin in domain units.
+    """
+    body = getattr(robot, "body", None)
+    if body is None:
+        return 0.0
+    return float(body.radius) / float(robot.length_scale)
+
+
 def ground_truth(robot, scenario: Scenario, stage: str, positions: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
     """Noise-free contact and object index of every sensor sample of a run.
