@@ -3,10 +3,11 @@
 Every learner of Algorithm 2, line 5 ("determine p(y | x, sigma) from data")
 is a scikit-learn binary classifier over sensing points ``s`` of shape
 ``(N, v)`` with labels ``y`` in {0, 1} (1 = contact).  Subclasses implement
-``fit``, ``contact_likelihood(X) -> (N,)`` and
-``contact_likelihood_gradient(X) -> (N, v)``; this module derives
-``predict_proba`` (columns ``[p(y=0), p(y=1)]``) and ``predict`` from them and
-holds the input checks and the degenerate-data rule shared by all learners.
+``fit`` and the likelihood ``p(y = 1 | s)`` with its spatial gradient for
+non-degenerate data; this module derives ``contact_likelihood(X) -> (N,)``,
+``contact_likelihood_gradient(X) -> (N, v)``, ``predict_proba`` (columns
+``[p(y=0), p(y=1)]``) and ``predict`` from them and holds the input checks and
+the degenerate-data rule shared by all learners.
 
 Degenerate data.  Before the first contact (only ``y = 0``), with only
 contacts, or with no data at all a learner has nothing to discriminate and
@@ -141,20 +142,33 @@ class ContactModel(ClassifierMixin, BaseEstimator):
     Subclasses set the fitted attributes ``classes_`` (always ``[0, 1]``),
     ``n_features_in_``, ``n_samples_seen_``, ``n_contacts_seen_`` and
     ``background_`` (the constant prediction for degenerate data, or ``None``
-    once a discriminative model is fitted), and implement
-    ``contact_likelihood`` and ``contact_likelihood_gradient``.
+    once a discriminative model is fitted), and implement ``_likelihood`` and
+    ``_likelihood_gradient`` for the non-degenerate case; this class checks
+    the query points and answers degenerate data with the background.
     """
 
     #: Name of the learner in :func:`ergoloc.models.make_model` and in model metadata.
     learner_name = "contact"
 
-    def contact_likelihood(self, X) -> np.ndarray:  # pragma: no cover - abstract
-        """p(y = 1 | s) at points ``X (N, v)``, shape ``(N,)``."""
-        raise NotImplementedError
+    def contact_likelihood(self, X) -> np.ndarray:
+        """p(y = 1 | s) at points ``X (N, v)``, shape ``(N,)``, values in [0, 1].
 
-    def contact_likelihood_gradient(self, X) -> np.ndarray:  # pragma: no cover - abstract
-        """Spatial gradient dp(y = 1 | s)/ds at points ``X (N, v)``, shape ``(N, v)``."""
-        raise NotImplementedError
+        The constant ``background_`` for degenerate data.
+        """
+        X = self._query(X)
+        if self.background_ is not None:
+            return np.full(X.shape[0], self.background_)
+        return self._likelihood(X)
+
+    def contact_likelihood_gradient(self, X) -> np.ndarray:
+        """Spatial gradient dp(y = 1 | s)/ds at points ``X (N, v)``, shape ``(N, v)``.
+
+        In probability per domain unit; zero for degenerate data.
+        """
+        X = self._query(X)
+        if self.background_ is not None:
+            return np.zeros((X.shape[0], self.n_features_in_))
+        return self._likelihood_gradient(X)
 
     def predict_proba(self, X) -> np.ndarray:
         """Class probabilities, shape ``(N, 2)``: columns ``[p(y=0), p(y=1)]``."""
@@ -165,12 +179,40 @@ class ContactModel(ClassifierMixin, BaseEstimator):
         """Most likely reading, int array of shape ``(N,)`` (1 where p(y=1|s) >= 0.5)."""
         return (self.contact_likelihood(X) >= 0.5).astype(int)
 
+    def _likelihood(self, X: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        """p(y = 1 | s) of the fitted discriminative model at checked ``X (N, v)``, ``(N,)``."""
+        raise NotImplementedError
+
+    def _likelihood_gradient(self, X: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        """dp/ds of the fitted discriminative model at checked ``X (N, v)``, ``(N, v)``."""
+        raise NotImplementedError
+
     def _query(self, X) -> np.ndarray:
         """Check fitted state and the query points; return ``X`` as ``(N, v)`` floats."""
         check_is_fitted(self, "classes_")
         return check_points(X, self.n_features_in_)
 
-    def _background(self, n_points: int) -> tuple[np.ndarray, np.ndarray]:
-        """Constant background prediction and zero gradient for ``n_points`` points."""
-        return (np.full(n_points, self.background_),
-                np.zeros((n_points, self.n_features_in_)))
+    def _start_fit(self, X, y) -> tuple[np.ndarray, np.ndarray]:
+        """Check the samples of a fit from scratch and record the fitted attributes.
+
+        Sets ``classes_``, ``n_features_in_``, ``n_samples_seen_`` and
+        ``n_contacts_seen_``; returns ``X (N, v)`` float and ``y (N,)`` int.
+        """
+        X, y = check_samples(X, y)
+        self.classes_ = CLASSES
+        self.n_features_in_ = X.shape[1]
+        self.n_samples_seen_ = int(y.size)
+        self.n_contacts_seen_ = int(y.sum())
+        return X, y
+
+    def _update_background(self, prior_a: float = 1.0, prior_b: float = 1.0) -> bool:
+        """Apply the degenerate-data rule to the samples seen so far.
+
+        If they hold a single label (or none), set ``background_`` to the
+        Beta(a, b) posterior mean of the contact rate and return True;
+        otherwise set it to ``None`` and return False.
+        """
+        degenerate = self.n_contacts_seen_ in (0, self.n_samples_seen_)
+        self.background_ = (background_rate(self.n_contacts_seen_, self.n_samples_seen_,
+                                            prior_a, prior_b) if degenerate else None)
+        return degenerate

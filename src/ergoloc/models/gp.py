@@ -33,14 +33,7 @@ import numpy as np
 from sklearn.gaussian_process import GaussianProcessClassifier
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
-from ergoloc.models.base import (
-    CLASSES,
-    ContactModel,
-    as_generator,
-    background_rate,
-    check_positive,
-    check_samples,
-)
+from ergoloc.models.base import ContactModel, as_generator, check_positive
 from ergoloc.models.sampling import compress_samples
 
 #: Finite-difference step of the gradient, as a fraction of the length scale.
@@ -106,16 +99,10 @@ class GPContactModel(ContactModel):
             if not (len(bounds) == 2 and 0.0 < bounds[0] < bounds[1]):
                 raise ValueError(f"{name}: must be a pair 0 < low < high, got {bounds!r}")
         rng = as_generator(self.random_state)
-        X, y = check_samples(X, y)
-        self.classes_ = CLASSES
-        self.n_features_in_ = X.shape[1]
-        self.n_samples_seen_ = int(y.size)
-        self.n_contacts_seen_ = int(y.sum())
+        X, y = self._start_fit(X, y)
         self.gpc_, self.n_train_ = None, 0
-        if self.n_contacts_seen_ in (0, self.n_samples_seen_):
-            self.background_ = background_rate(self.n_contacts_seen_, self.n_samples_seen_)
+        if self._update_background():
             return self
-        self.background_ = None
         resolution = self.length_scale / 5.0 if self.resolution is None else self.resolution
         X_c, y_c, _ = compress_samples(X, y, resolution, self.max_samples, rng)
         self.n_train_ = int(y_c.size)
@@ -129,27 +116,18 @@ class GPContactModel(ContactModel):
         ).fit(X_c, y_c)
         return self
 
-    def contact_likelihood(self, X) -> np.ndarray:
-        """p(y = 1 | s) at ``X (N, v)``, shape ``(N,)``, values in [0, 1]."""
-        X = self._query(X)
-        if self.background_ is not None:
-            return self._background(X.shape[0])[0]
-        return self._predict(X)
-
-    def contact_likelihood_gradient(self, X) -> np.ndarray:
+    def _likelihood_gradient(self, X: np.ndarray) -> np.ndarray:
         """dp/ds at ``X (N, v)`` by central differences, shape ``(N, v)``, per domain unit."""
-        X = self._query(X)
-        if self.background_ is not None:
-            return self._background(X.shape[0])[1]
         h = FD_RELATIVE_STEP * self.length_scale
         grad = np.empty_like(X)
         for d in range(X.shape[1]):
             step = np.zeros(X.shape[1])
             step[d] = h
-            grad[:, d] = (self._predict(X + step) - self._predict(X - step)) / (2.0 * h)
+            grad[:, d] = (self._likelihood(X + step) - self._likelihood(X - step)) / (2.0 * h)
         return grad
 
-    def _predict(self, X: np.ndarray) -> np.ndarray:
+    def _likelihood(self, X: np.ndarray) -> np.ndarray:
+        """The GP's ``E[sigmoid(f(s))]`` at ``X (N, v)``, shape ``(N,)``, in query blocks."""
         p = np.empty(X.shape[0])
         for start in range(0, X.shape[0], _BLOCK_POINTS):
             p[start:start + _BLOCK_POINTS] = self.gpc_.predict_proba(

@@ -44,13 +44,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter
 
 from ergoloc.grids import as_box
-from ergoloc.models.base import (
-    CLASSES,
-    ContactModel,
-    background_rate,
-    check_positive,
-    check_samples,
-)
+from ergoloc.models.base import CLASSES, ContactModel, check_positive, check_samples
 from ergoloc.models.interp import interpolate
 
 #: Cells per axis when ``shape`` is not given.
@@ -130,24 +124,16 @@ class KernelContactModel(ContactModel):
         np.add.at(self.contacts_.reshape(-1), flat, y.astype(float))
         self.n_samples_seen_ += int(y.size)
         self.n_contacts_seen_ += int(y.sum())
-        degenerate = self.n_contacts_seen_ in (0, self.n_samples_seen_)
-        self.background_ = (background_rate(self.n_contacts_seen_, self.n_samples_seen_,
-                                            self.prior_a, self.prior_b) if degenerate else None)
+        self._update_background(self.prior_a, self.prior_b)
         self._grids = None
         return self
 
-    def contact_likelihood(self, X) -> np.ndarray:
-        """p(y = 1 | s) at ``X (N, v)`` inside the box, shape ``(N,)``, values in (0, 1)."""
-        X = self._query_inside(X)
-        if self.background_ is not None:
-            return self._background(X.shape[0])[0]
+    def _likelihood(self, X: np.ndarray) -> np.ndarray:
+        """Interpolated p at ``X (N, v)`` inside the box, shape ``(N,)``, values in (0, 1)."""
         return interpolate(self._smoothed()[0], self.lower_, self.upper_, X)
 
-    def contact_likelihood_gradient(self, X) -> np.ndarray:
+    def _likelihood_gradient(self, X: np.ndarray) -> np.ndarray:
         """Analytic dp/ds at ``X (N, v)`` inside the box, shape ``(N, v)``, per domain unit."""
-        X = self._query_inside(X)
-        if self.background_ is not None:
-            return self._background(X.shape[0])[1]
         return interpolate(self._smoothed()[1], self.lower_, self.upper_, X)
 
     def _reset(self) -> None:
@@ -170,14 +156,15 @@ class KernelContactModel(ContactModel):
         self.n_samples_seen_ = 0
         self.n_contacts_seen_ = 0
         self.n_ignored_ = 0
-        self.background_ = background_rate(0, 0, self.prior_a, self.prior_b)
+        self._update_background(self.prior_a, self.prior_b)
         self._grids = None
 
     def _outside(self, X: np.ndarray) -> np.ndarray:
         return np.any((X < self.lower_) | (X > self.upper_), axis=1)
 
-    def _query_inside(self, X) -> np.ndarray:
-        X = self._query(X)
+    def _query(self, X) -> np.ndarray:
+        """The checks of :class:`ContactModel`, and every query point inside the box."""
+        X = super()._query(X)
         if np.any(self._outside(X)):
             raise ValueError(f"X: query points must lie in the box lower={self.lower_.tolist()} "
                              f"upper={self.upper_.tolist()}")

@@ -46,14 +46,7 @@ from scipy.special import expit
 from sklearn.model_selection import StratifiedKFold
 from sklearn.svm import SVC
 
-from ergoloc.models.base import (
-    CLASSES,
-    ContactModel,
-    as_generator,
-    background_rate,
-    check_positive,
-    check_samples,
-)
+from ergoloc.models.base import ContactModel, as_generator, check_positive
 from ergoloc.models.platt import fit_sigmoid
 from ergoloc.models.sampling import compress_samples
 
@@ -139,20 +132,14 @@ class SVMContactModel(ContactModel):
         if self.resolution is not None:
             check_positive("resolution", self.resolution)
         rng = as_generator(self.random_state)
-        X, y = check_samples(X, y)
-        self.classes_ = CLASSES
-        self.n_features_in_ = X.shape[1]
-        self.n_samples_seen_ = int(y.size)
-        self.n_contacts_seen_ = int(y.sum())
+        X, y = self._start_fit(X, y)
         self.gamma_ = sigma2_to_gamma(self.sigma2)
-        if self.n_contacts_seen_ in (0, self.n_samples_seen_):
-            self.background_ = background_rate(self.n_contacts_seen_, self.n_samples_seen_)
+        if self._update_background():
             self.svc_ = self.sigmoid_ = None
             self.n_folds_ = self.n_train_ = 0
             self.support_vectors_, self.dual_coef_ = np.zeros((0, X.shape[1])), np.zeros(0)
             self.intercept_ = 0.0
             return self
-        self.background_ = None
         resolution = (np.sqrt(self.sigma2) / 5.0 if self.resolution is None
                       else self.resolution)
         X_c, y_c, w_c = compress_samples(X, y, resolution, self.max_samples, rng)
@@ -196,19 +183,13 @@ class SVMContactModel(ContactModel):
             return np.full(X.shape[0], np.log(self.background_ / (1.0 - self.background_)))
         return self._decision(X, gradient=False)[0]
 
-    def contact_likelihood(self, X) -> np.ndarray:
-        """p(y = 1 | s) at ``X (N, v)``, shape ``(N,)``, values in [0, 1]."""
-        X = self._query(X)
-        if self.background_ is not None:
-            return self._background(X.shape[0])[0]
+    def _likelihood(self, X: np.ndarray) -> np.ndarray:
+        """Platt probability ``1 / (1 + exp(A f(s) + B))`` at ``X (N, v)``, shape ``(N,)``."""
         a, b = self.sigmoid_
         return expit(-(a * self._decision(X, gradient=False)[0] + b))
 
-    def contact_likelihood_gradient(self, X) -> np.ndarray:
+    def _likelihood_gradient(self, X: np.ndarray) -> np.ndarray:
         """Analytic spatial gradient dp/ds at ``X (N, v)``, shape ``(N, v)``, per domain unit."""
-        X = self._query(X)
-        if self.background_ is not None:
-            return self._background(X.shape[0])[1]
         a, b = self.sigmoid_
         f, df = self._decision(X, gradient=True)
         p = expit(-(a * f + b))
