@@ -108,6 +108,33 @@ def times(name: str, value: Any, n: int | None = None, label: str = "T") -> np.n
     return arr
 
 
+def nonempty_times(name: str, value: Any) -> np.ndarray:
+    """Finite, non-decreasing times of shape ``(T,)`` with ``T >= 1``."""
+    arr = times(name, value)
+    if arr.size == 0:
+        raise ValueError(f"{name}: must have at least one entry")
+    return arr
+
+
+def timed_path(trajectory: Any, traj_t: Any, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """A trajectory ``(T, dim)`` and its non-decreasing times ``(T,)`` (``T = 0`` allowed)."""
+    traj = points("trajectory", trajectory, dim, "T")
+    return traj, times("traj_t", traj_t, traj.shape[0])
+
+
+def frame_list(name: str, value: Any, items: str, max_count: int | None = None) -> Sequence:
+    """A non-empty list (not an array or str) of at most ``max_count`` entries.
+
+    ``items`` describes the entries for the message, e.g. ``"dicts"``.
+    """
+    if isinstance(value, np.ndarray | str) or not isinstance(value, Sequence) or not value:
+        raise ValueError(f"{name}: must be a non-empty list of {items}")
+    if max_count is not None and len(value) > max_count:
+        raise ValueError(f"{name}: at most {max_count} allowed, got {len(value)}; "
+                         f"subsample before calling")
+    return value
+
+
 def outline_list(name: str, value: Any) -> list[np.ndarray]:
     """A sequence of closed outlines, each of shape ``(n, 2)`` with ``n >= 3``."""
     if isinstance(value, np.ndarray) or not isinstance(value, Sequence):

@@ -18,6 +18,7 @@ Recommended import::
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -50,6 +51,23 @@ def new_figure(figsize: tuple[float, float], dpi: float) -> Figure:
     fig = Figure(figsize=figsize, dpi=dpi, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
+
+
+def panel_grid(n: int, max_columns: int, panel_size: tuple[float, float],
+               margin: tuple[float, float], dpi: float) -> tuple[Figure, np.ndarray]:
+    """A figure with ``n >= 1`` panels in balanced rows of at most ``max_columns``.
+
+    The figure is ``panel_size * (ncols, nrows) + margin`` inches.  Returns it
+    and the ``(nrows, ncols)`` array of axes; the axes after the first ``n``
+    (row-major) are hidden.
+    """
+    nrows = math.ceil(n / max_columns)
+    ncols = math.ceil(n / nrows)
+    fig = new_figure((panel_size[0] * ncols + margin[0], panel_size[1] * nrows + margin[1]), dpi)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    return fig, axes
 
 
 class FrameRecorder:
@@ -162,11 +180,27 @@ def draw_head(ax: Axes, path: np.ndarray, color: str) -> Line2D:
     return dot
 
 
+def set_path(line: Line2D, head: Line2D, path: np.ndarray) -> None:
+    """Show ``path (T, 2)`` on a line from :func:`draw_path` and a dot from :func:`draw_head`."""
+    line.set_data(path[:, 0], path[:, 1])
+    head.set_data(path[-1:, 0], path[-1:, 1])
+
+
 def draw_contacts(ax: Axes, contacts: np.ndarray) -> Line2D:
     """Contact points as crosses."""
     (marks,) = ax.plot(contacts[:, 0], contacts[:, 1], "x", color=CONTACT_COLOR, markersize=4,
                        markeredgewidth=1.2, zorder=5)
     return marks
+
+
+def finish_error_axes(ax: Axes, ylabel: str, threshold: float | None) -> None:
+    """Dashed success ``threshold`` (if given), y label, light grid and legend of an error plot."""
+    if threshold is not None:
+        ax.axhline(threshold, color="0.3", linestyle="--", linewidth=1.0,
+                   label=f"threshold {threshold:g}")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
 
 
 def add_progress_bar(fig: Figure) -> Rectangle:

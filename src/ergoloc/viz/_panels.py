@@ -81,11 +81,7 @@ def check_snapshot(name: str, value: Any) -> Snapshot:
 
 def check_snapshots(name: str, value: Any, max_count: int | None = None) -> list[Snapshot]:
     """A non-empty list of snapshots with non-decreasing times and one EID grid shape."""
-    if isinstance(value, np.ndarray | str) or not isinstance(value, Sequence) or not value:
-        raise ValueError(f"{name}: must be a non-empty list of dicts")
-    if max_count is not None and len(value) > max_count:
-        raise ValueError(f"{name}: at most {max_count} allowed, got {len(value)}; "
-                         f"subsample before calling")
+    value = check.frame_list(name, value, "dicts", max_count)
     snaps = [check_snapshot(f"{name}[{i}]", v) for i, v in enumerate(value)]
     if any(b.t < a.t for a, b in zip(snaps, snaps[1:], strict=False)):
         raise ValueError(f"{name}: times 't' must be non-decreasing")
@@ -93,6 +89,26 @@ def check_snapshots(name: str, value: Any, max_count: int | None = None) -> list
     if len(shapes) > 1:
         raise ValueError(f"{name}: every 'eid' must have the same shape, got {sorted(shapes)}")
     return snaps
+
+
+def check_scene(search_lower: Any, search_upper: Any, true_outlines: Any, trajectory: Any,
+                traj_t: Any) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray,
+                                      np.ndarray]:
+    """Validate the fixed content of localization panels over time.
+
+    Returns the search box ``(2,)``, ``(2,)``, the true outlines (each
+    ``(n, 2)``), the trajectory ``(T, 2)`` and its times ``(T,)``.
+    """
+    lo, hi = check.box(search_lower, search_upper, 2, ("search_lower", "search_upper"))
+    truth = check.outline_list("true_outlines", true_outlines)
+    traj, times = check.timed_path(trajectory, traj_t, 2)
+    return lo, hi, truth, traj, times
+
+
+def colour_limit(vmax: Any, grids: Sequence[np.ndarray]) -> float:
+    """Upper colour limit of likelihood panels: ``vmax`` (checked > 0) or the largest value."""
+    return layers.resolve_vmax(None if vmax is None else check.scalar("vmax", vmax, positive=True),
+                               grids)
 
 
 def until(path: np.ndarray, path_t: np.ndarray, t: float) -> np.ndarray:

@@ -24,11 +24,13 @@ Recommended import::
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
 from ergoloc.grids import cell_centres
@@ -47,11 +49,7 @@ def _check_gif_options(fps: float, dpi: float, max_frames: int) -> tuple[float, 
 
 def _model_frames(value: Any, dim: int, max_frames: int) -> list[tuple[float, np.ndarray]]:
     """Validate ``[(t, grid), ...]``: non-decreasing times, one grid shape."""
-    if isinstance(value, np.ndarray | str) or not isinstance(value, Sequence) or not value:
-        raise ValueError("frames: must be a non-empty list of (t, likelihood grid) pairs")
-    if len(value) > max_frames:
-        raise ValueError(f"frames: at most {max_frames} allowed, got {len(value)}; "
-                         f"subsample before calling")
+    value = check.frame_list("frames", value, "(t, likelihood grid) pairs", max_frames)
     labels = "ny, nx" if dim == 2 else "nz, ny, nx"
     out = []
     for i, item in enumerate(value):
@@ -64,6 +62,24 @@ def _model_frames(value: Any, dim: int, max_frames: int) -> list[tuple[float, np
     if len({g.shape for _, g in out}) > 1:
         raise ValueError("frames: every likelihood grid must have the same shape")
     return out
+
+
+def _record(fig: Figure, ax: Axes, n_frames: int, show: Callable[[int], None]
+            ) -> list[np.ndarray]:
+    """RGB frames ``(H, W, 3) uint8`` of ``fig`` after ``show(i)`` for ``i < n_frames``.
+
+    ``show`` changes only artists inside ``ax`` and its title; a progress bar
+    at ``(i + 1) / n_frames`` makes every frame distinct.  Clears ``fig``.
+    """
+    bar = layers.add_progress_bar(fig)
+    recorder = layers.FrameRecorder(fig, ax, [bar])
+    rgb = []
+    for i in range(n_frames):
+        show(i)
+        bar.set_width((i + 1) / n_frames)
+        rgb.append(recorder.grab())
+    fig.clear()
+    return rgb
 
 
 def _model_title(t: float, suffix: str) -> str:
@@ -119,10 +135,8 @@ def animate_model_building(path: str | os.PathLike, frames: Sequence[tuple[float
     lo, hi = check.box(lower, upper, dim)
     seq = _model_frames(frames, dim, max_frames)
     outs = check.outline_list("outlines", outlines)
-    traj = check.points("trajectory", trajectory, dim, "T")
-    traj_t = check.times("traj_t", traj_t, traj.shape[0])
-    top = layers.resolve_vmax(None if vmax is None else check.scalar("vmax", vmax, positive=True),
-                              [g for _, g in seq])
+    traj, traj_t = check.timed_path(trajectory, traj_t, dim)
+    top = panels.colour_limit(vmax, [g for _, g in seq])
     if dim == 3:
         layer = seq[0][1].shape[0] // 2
         z_mid = cell_centres(lo[2], hi[2], seq[0][1].shape[0])[layer]
@@ -139,19 +153,14 @@ def animate_model_building(path: str | os.PathLike, frames: Sequence[tuple[float
                                           panels.until(flat, traj_t, t0), None)
     fig.colorbar(image, ax=ax, label=layers.LIKELIHOOD_LABEL, shrink=0.8)
     title = ax.set_title(_model_title(t0, suffix))
-    bar = layers.add_progress_bar(fig)
-    recorder = layers.FrameRecorder(fig, ax, [bar])
-    rgb = []
-    for i, (t, grid) in enumerate(seq):
-        shown = panels.until(flat, traj_t, t)
+
+    def show(i: int) -> None:
+        t, grid = seq[i]
         image.set_data(grid)
-        line.set_data(shown[:, 0], shown[:, 1])
-        head.set_data(shown[-1:, 0], shown[-1:, 1])
+        layers.set_path(line, head, panels.until(flat, traj_t, t))
         title.set_text(_model_title(t, suffix))
-        bar.set_width((i + 1) / len(seq))
-        rgb.append(recorder.grab())
-    fig.clear()
-    return save_gif(rgb, out, fps)
+
+    return save_gif(_record(fig, ax, len(seq), show), out, fps)
 
 
 def animate_localization(path: str | os.PathLike, frames: Sequence[dict[str, Any]],
@@ -194,10 +203,8 @@ def animate_localization(path: str | os.PathLike, frames: Sequence[dict[str, Any
     out = output_path(path, GIF_SUFFIXES)
     fps, dpi, max_frames = _check_gif_options(fps, dpi, max_frames)
     snaps = panels.check_snapshots("frames", frames, max_frames)
-    lo, hi = check.box(search_lower, search_upper, 2, ("search_lower", "search_upper"))
-    truth = check.outline_list("true_outlines", true_outlines)
-    traj = check.points("trajectory", trajectory, 2, "T")
-    traj_t = check.times("traj_t", traj_t, traj.shape[0])
+    lo, hi, truth, traj, traj_t = panels.check_scene(search_lower, search_upper, true_outlines,
+                                                     trajectory, traj_t)
 
     fig = layers.new_figure((4.6, 4.2), dpi)
     ax = fig.add_subplot()
@@ -207,11 +214,9 @@ def animate_localization(path: str | os.PathLike, frames: Sequence[dict[str, Any
     if any(s.eid is not None for s in snaps):
         fig.colorbar(art.image, ax=ax, label=layers.EID_LABEL, shrink=0.8)
     title = ax.set_title(_localization_title(first.t))
-    bar = layers.add_progress_bar(fig)
-    recorder = layers.FrameRecorder(fig, ax, [bar])
-    rgb = []
-    for i, snap in enumerate(snaps):
-        shown = panels.until(traj, traj_t, snap.t)
+
+    def show(i: int) -> None:
+        snap = snaps[i]
         if snap.eid is not None:
             art.image.set_data(layers.scaled_to_max(snap.eid))
         art.image.set_visible(snap.eid is not None)
@@ -219,10 +224,7 @@ def animate_localization(path: str | os.PathLike, frames: Sequence[dict[str, Any
         art.belief.set_verts(polys)
         art.belief.set_facecolor(face)
         art.belief.set_edgecolor(edge)
-        art.path.set_data(shown[:, 0], shown[:, 1])
-        art.head.set_data(shown[-1:, 0], shown[-1:, 1])
+        layers.set_path(art.path, art.head, panels.until(traj, traj_t, snap.t))
         title.set_text(_localization_title(snap.t))
-        bar.set_width((i + 1) / len(snaps))
-        rgb.append(recorder.grab())
-    fig.clear()
-    return save_gif(rgb, out, fps)
+
+    return save_gif(_record(fig, ax, len(snaps), show), out, fps)

@@ -127,8 +127,7 @@ def plot_comparison_fig6(path: str | os.PathLike, model_panels: Mapping[str, dic
     top_rows = {k: _check_model_panel(f"model_panels[{k!r}]", v) for k, v in models.items()}
     bottom = {k: _check_localization_panel(f"localization_panels[{k!r}]", v)
               for k, v in locs.items()}
-    top = layers.resolve_vmax(None if vmax is None else check.scalar("vmax", vmax, positive=True),
-                              [p["likelihood"] for p in top_rows.values()])
+    top = panels.colour_limit(vmax, [p["likelihood"] for p in top_rows.values()])
     dpi = check.scalar("dpi", dpi, positive=True)
 
     n = len(top_rows)
@@ -217,9 +216,7 @@ def plot_median_error_bands(path: str | os.PathLike, t: ArrayLike,
         The written file.
     """
     out = output_path(path, STATIC_SUFFIXES)
-    time = check.times("t", t)
-    if time.size == 0:
-        raise ValueError("t: must have at least one entry")
+    time = check.nonempty_times("t", t)
     data = _check_metrics(metrics, time.size)
     limits = {} if thresholds is None else dict(thresholds)
     for label in limits:
@@ -239,12 +236,7 @@ def plot_median_error_bands(path: str | os.PathLike, t: ArrayLike,
             ax.fill_between(time, q25, q75, color=colour[ctrl], alpha=0.25, linewidth=0)
             ax.plot(time, q50, color=colour[ctrl], linewidth=1.6,
                     label=f"{ctrl} (n = {errs.shape[0]})")
-        if label in limits:
-            ax.axhline(limits[label], color="0.3", linestyle="--", linewidth=1.0,
-                       label=f"threshold {limits[label]:g}")
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8)
+        layers.finish_error_axes(ax, label, limits.get(label))
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(title if title is not None else "median and interquartile range over trials",
                  fontsize=10)

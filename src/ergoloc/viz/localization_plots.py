@@ -20,7 +20,6 @@ Recommended import::
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -81,22 +80,13 @@ def plot_localization_snapshots(path: str | os.PathLike, snapshots: Sequence[dic
     """
     out = output_path(path, STATIC_SUFFIXES)
     snaps = panels.check_snapshots("snapshots", snapshots)
-    lo, hi = check.box(search_lower, search_upper, 2, ("search_lower", "search_upper"))
-    truth = check.outline_list("true_outlines", true_outlines)
-    traj = check.points("trajectory", trajectory, 2, "T")
-    traj_t = check.times("traj_t", traj_t, traj.shape[0])
+    lo, hi, truth, traj, traj_t = panels.check_scene(search_lower, search_upper, true_outlines,
+                                                     trajectory, traj_t)
     dpi = check.scalar("dpi", dpi, positive=True)
 
-    nrows = math.ceil(len(snaps) / MAX_COLUMNS)
-    ncols = math.ceil(len(snaps) / nrows)
-    fig = layers.new_figure((2.45 * ncols + 0.9, 2.75 * nrows + 0.7), dpi)
-    axes = fig.subplots(nrows, ncols, squeeze=False)
+    fig, axes = layers.panel_grid(len(snaps), MAX_COLUMNS, (2.45, 2.75), (0.9, 0.7), dpi)
     image = None
-    for k, ax in enumerate(axes.flat):
-        if k >= len(snaps):
-            ax.set_visible(False)
-            continue
-        snap = snaps[k]
+    for snap, ax in zip(snaps, axes.flat, strict=False):
         shown = panels.until(traj, traj_t, snap.t)
         art = panels.draw_localization(ax, lo, hi, snap.eid, snap.belief, snap.alpha, truth,
                                        shown, belief_color)
@@ -142,9 +132,7 @@ def plot_error_vs_time(path: str | os.PathLike, t: ArrayLike, translation_error:
         The written file.
     """
     out = output_path(path, STATIC_SUFFIXES)
-    time = check.times("t", t)
-    if time.size == 0:
-        raise ValueError("t: must have at least one entry")
+    time = check.nonempty_times("t", t)
     trans = check.series("translation_error", translation_error, time.size)
     if (trans < 0).any():
         raise ValueError("translation_error: must be >= 0")
@@ -157,12 +145,7 @@ def plot_error_vs_time(path: str | os.PathLike, t: ArrayLike, translation_error:
     for ax, err, limit, label in ((ax_t, trans, limits[0], "translation error"),
                                   (ax_r, rot, limits[1], "rotation error [rad]")):
         ax.plot(time, err, color=layers.LOCALIZE_COLOR, linewidth=1.4, label="error")
-        if limit is not None:
-            ax.axhline(limit, color="0.3", linestyle="--", linewidth=1.0,
-                       label=f"threshold {limit:g}")
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8)
+        layers.finish_error_axes(ax, label, limit)
     ax_r.set_xlabel("time [s]")
     if title is not None:
         fig.suptitle(title)

@@ -22,7 +22,6 @@ Recommended import::
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -77,8 +76,7 @@ def plot_likelihood_map(path: str | os.PathLike, likelihood: ArrayLike, lower: A
     outs = check.outline_list("outlines", outlines)
     traj = check.points("trajectory", trajectory, 2, "T")
     marks = None if contacts is None else check.points("contacts", contacts, 2, "K")
-    top = layers.resolve_vmax(None if vmax is None else check.scalar("vmax", vmax, positive=True),
-                              [lik])
+    top = panels.colour_limit(vmax, [lik])
     dpi = check.scalar("dpi", dpi, positive=True)
 
     fig = layers.new_figure((5.0, 4.6), dpi)
@@ -162,21 +160,14 @@ def plot_likelihood_slices(path: str | os.PathLike, likelihood: ArrayLike, lower
     n = check.integer("n_slices", n_slices, 1, lik.shape[0])
     occ = None if true_occupancy is None else check.grid("true_occupancy", true_occupancy, 3,
                                                          "mz, my, mx")
-    top = layers.resolve_vmax(None if vmax is None else check.scalar("vmax", vmax, positive=True),
-                              [lik])
+    top = panels.colour_limit(vmax, [lik])
     dpi = check.scalar("dpi", dpi, positive=True)
 
     layer, edges = slice_planes(lo[2], hi[2], lik.shape[0], n)
     z_centres = cell_centres(lo[2], hi[2], lik.shape[0])
-    nrows = math.ceil(n / MAX_COLUMNS)
-    ncols = math.ceil(n / nrows)
-    fig = layers.new_figure((2.7 * ncols + 0.8, 2.8 * nrows + 0.7), dpi)
-    axes = fig.subplots(nrows, ncols, squeeze=False)
+    fig, axes = layers.panel_grid(n, MAX_COLUMNS, (2.7, 2.8), (0.8, 0.7), dpi)
     image = None
-    for k, ax in enumerate(axes.flat):
-        if k >= n:
-            ax.set_visible(False)
-            continue
+    for k, ax in enumerate(axes.flat[:n]):
         layers.box_axes(ax, lo, hi)
         image = layers.draw_field(ax, lik[layer[k]], lo, hi, layers.LIKELIHOOD_CMAP, top)
         near = np.where(in_band(traj[:, 2], edges, k)[:, None], traj[:, :2], np.nan)
