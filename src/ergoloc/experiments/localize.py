@@ -139,9 +139,10 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
     streams = trial_streams(seed, "localize")
     fp, fn = scenario.sensor.false_positive, scenario.sensor.false_negative
     likelihood = ContactLikelihood(model, false_positive=fp, false_negative=fn)
-    pf = ParticleFilter(likelihood, loc.prior_lower, loc.prior_upper, n_particles,
-                        rng=streams["filter"])
     lower, upper = np.asarray(loc.search_lower), np.asarray(loc.search_upper)
+    pf = ParticleFilter(likelihood, loc.prior_lower, loc.prior_upper, n_particles,
+                        rng=streams["filter"],
+                        search_box=(lower, upper) if loc.environment_inside else None)
     eid_shape = (loc.eid_grid, loc.eid_grid)
     dt = scenario.robot.dt
     ctrl = InformedController(controller, scenario.dynamics(), lower, upper, dt,

@@ -24,7 +24,10 @@ Keys beyond the core contract, all optional:
   ``[explore.learner_options]`` table passed to the learner.
 - ``[localize] eid_period`` (s, default 0.5): time between recomputations
   of the expected information density; ``eid_grid`` (default 48): its
-  cells per axis over W.
+  cells per axis over W; ``environment_inside`` (default true): the
+  problem's premise that W contains the whole environment, used as prior
+  knowledge (poses that move the learned environment out of W have zero
+  prior probability).
 - ``description`` (default ``""``) and ``angle`` of ellipses and
   rectangles (default 0).
 
@@ -315,6 +318,7 @@ class LocalizeConfig(_Table):
     x0: list[float]
     eid_period: float = Field(default=0.5, gt=0)
     eid_grid: int = Field(default=48, ge=2)
+    environment_inside: bool = True
 
     @model_validator(mode="after")
     def _consistent(self):

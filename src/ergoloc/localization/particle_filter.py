@@ -78,10 +78,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.grids import grid_points
 from ergoloc.localization.estimate import weighted_estimate
 from ergoloc.localization.history import MeasurementHistory
 from ergoloc.localization.likelihood import ContactLikelihood, as_readings
-from ergoloc.localization.prior import BoxPrior
+from ergoloc.localization.prior import BoxPrior, ContainedPrior
 from ergoloc.localization.proposals import ContactProposal
 from ergoloc.localization.resampling import (
     effective_sample_size,
@@ -92,6 +93,26 @@ from ergoloc.world.transform import wrap_angle
 
 _SCALE_RANGE = (0.05, 3.0)
 _TARGET_ACCEPTANCE = (0.15, 0.45)
+
+
+def _make_prior(model, prior_lower, prior_upper, search_box, support_level: float) -> BoxPrior:
+    """The box prior, restricted to poses keeping the model's environment in W if asked."""
+    if search_box is None:
+        return BoxPrior(prior_lower, prior_upper)
+    values = getattr(model, "values", None)
+    if values is None:
+        raise ValueError("search_box: needs a model with a p grid ('values')")
+    values = np.asarray(values, dtype=float)
+    top = float(np.max(values))
+    if not top > 0:
+        return BoxPrior(prior_lower, prior_upper)
+    support = grid_points(model.lower, model.upper, values.shape)[
+        values.reshape(-1) >= support_level * top]
+    lo, hi = search_box
+    cell = float(np.max((np.asarray(model.upper) - np.asarray(model.lower))
+                        / np.asarray(values.shape[::-1])))
+    return ContainedPrior(prior_lower, prior_upper, support, model.centre, lo, hi,
+                          margin=cell)
 
 
 class ParticleFilter:
@@ -135,7 +156,8 @@ class ParticleFilter:
                  n_particles: int = 1000, *, rng: np.random.Generator,
                  resample_threshold: float = 0.5, proposal_fraction: float = 0.3,
                  mh_steps: int = 3, jitter_scale: float = 0.5, jitter_floor=None,
-                 history_cell: float | None = None, mh_budget: int = 3_000_000):
+                 history_cell: float | None = None, mh_budget: int = 3_000_000,
+                 search_box=None, support_level: float = 0.5):
         if not isinstance(likelihood, ContactLikelihood):
             raise ValueError("likelihood: must be a ContactLikelihood")
         if not isinstance(rng, np.random.Generator):
@@ -152,8 +174,11 @@ class ParticleFilter:
             raise ValueError(f"jitter_scale: must be > 0, got {jitter_scale}")
         if int(mh_budget) < 1:
             raise ValueError(f"mh_budget: must be >= 1, got {mh_budget}")
+        if not 0.0 < support_level <= 1.0:
+            raise ValueError(f"support_level: must be in (0, 1], got {support_level}")
         self.likelihood = likelihood
-        self.prior = BoxPrior(prior_lower, prior_upper)
+        self.prior = _make_prior(likelihood.model, prior_lower, prior_upper, search_box,
+                                 support_level)
         self.rng = rng
         self.n_particles = int(n_particles)
         self.resample_threshold = float(resample_threshold)

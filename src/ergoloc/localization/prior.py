@@ -6,16 +6,20 @@ length of ``2 pi`` is the whole circle.  Angles are stored wrapped to
 ``[-pi, pi)``, so membership of the arc is tested as
 ``(phi - lo_phi) mod 2 pi <= hi_phi - lo_phi``.
 
+:class:`ContainedPrior` restricts the box to the poses that keep the learned
+environment inside the search space W.
+
 Recommended import::
 
-    from ergoloc.localization.prior import BoxPrior
+    from ergoloc.localization.prior import BoxPrior, ContainedPrior
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
-from ergoloc.world.transform import wrap_angle
+from ergoloc.world.transform import apply, wrap_angle
 
 _TWO_PI = 2.0 * np.pi
 
@@ -76,3 +80,92 @@ class BoxPrior:
         out[:, :2] = self.lower[:2] + (self.upper[:2] - self.lower[:2]) * rng.random((n, 2))
         out[:, 2] = self.sample_angle(n, rng)
         return out
+
+
+class ContainedPrior(BoxPrior):
+    """Uniform prior over the poses of a box that keep the environment inside W.
+
+    The problem of paper Sec. III gives a search space W "that has the
+    environment within it".  Poses that move part of the learned environment
+    out of W are therefore impossible a priori; without this constraint a
+    pose that explains the readings with one object while parking the others
+    outside W (where the robot can never disprove them) competes with the
+    truth.  The environment is represented by ``support``, model-frame points
+    of its likely-contact region; a pose is admissible when every vertex of
+    their convex hull lands inside W grown by ``margin`` (for a box W the
+    hull inside means every support point inside).
+
+    Parameters
+    ----------
+    lower, upper : array_like, shape (3,)
+        The pose box, as in :class:`BoxPrior`.
+    support : array_like, shape (K, 2)
+        Model-frame points of the environment, K >= 1.
+    centre : array_like, shape (2,)
+        Centre of the model domain (transform convention).
+    search_lower, search_upper : array_like, shape (2,)
+        The search space W.
+    margin : float
+        Slack in W's length units, >= 0.
+    """
+
+    #: Stratified grid (t_x, t_y, phi cells) used to compute the admissible fraction.
+    VOLUME_GRID = (48, 48, 96)
+
+    def __init__(self, lower, upper, support, centre, search_lower, search_upper,
+                 margin: float = 0.0):
+        super().__init__(lower, upper)
+        pts = np.asarray(support, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] == 0 or not np.all(
+                np.isfinite(pts)):
+            raise ValueError(f"support: must be a finite (K, 2) array with K >= 1, got "
+                             f"{pts.shape}")
+        if not (np.isfinite(margin) and margin >= 0):
+            raise ValueError(f"margin: must be >= 0, got {margin}")
+        self.support = _hull_vertices(pts)
+        self.centre = np.asarray(centre, dtype=float)
+        self.search_lower = np.asarray(search_lower, dtype=float) - margin
+        self.search_upper = np.asarray(search_upper, dtype=float) + margin
+        self.fraction = float(np.mean(self.contains(self._volume_grid())))
+        if self.fraction == 0.0:
+            raise ValueError("prior_lower: no pose of the prior box keeps the learned "
+                             "environment inside the search space")
+        self.log_density -= float(np.log(self.fraction))
+
+    def _volume_grid(self) -> np.ndarray:
+        axes = []
+        for d, n in enumerate(self.VOLUME_GRID):
+            width = self.angle_width if d == 2 else self.upper[d] - self.lower[d]
+            axes.append(self.lower[d] + (np.arange(n) + 0.5) * width / n)
+        mesh = np.meshgrid(*axes, indexing="ij")
+        grid = np.stack([m.reshape(-1) for m in mesh], axis=1)
+        grid[:, 2] = wrap_angle(grid[:, 2])
+        return grid
+
+    def contains(self, theta) -> np.ndarray:
+        """Whether poses are in the box and keep the support inside W, bool (P,)."""
+        th = np.asarray(theta, dtype=float)
+        inside = super().contains(th)
+        if np.any(inside):
+            moved = apply(th[inside], self.support, self.centre)
+            ok = np.all((moved >= self.search_lower) & (moved <= self.search_upper), axis=(1, 2))
+            inside[np.flatnonzero(inside)[~ok]] = False
+        return inside
+
+    def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n`` admissible poses by rejection from the box, shape (n, 3)."""
+        out = np.empty((0, 3))
+        while out.shape[0] < n:
+            draw = super().sample(int(np.ceil(1.2 * (n - out.shape[0]) / self.fraction)) + 8, rng)
+            out = np.concatenate([out, draw[self.contains(draw)]])
+        return out[:n]
+
+
+def _hull_vertices(points: np.ndarray) -> np.ndarray:
+    """Vertices of the convex hull of 2-D points (the points themselves when degenerate)."""
+    if points.shape[0] < 3:
+        return points
+    try:
+        return points[ConvexHull(points).vertices]
+    except QhullError:
+        return points
