@@ -284,3 +284,15 @@ def test_scenario_is_immutable():
     s = load_scenario(SCENARIOS / "paper-2d.toml")
     with pytest.raises(ValueError, match="frozen"):
         s.explore = None
+
+
+@pytest.mark.parametrize("bound,ok", [([1.0, 3.0], True), ([1.0, -3.0], False), (-1.0, False),
+                                      ([1.0, 2.0, 3.0], False), ([], False)])
+def test_unicycle_takes_one_bound_per_input(bound, ok):
+    data = load_scenario("scenarios/paper-2d.toml").model_dump()
+    data["robot"].update(dynamics="unicycle", u_max=bound)
+    if ok:
+        np.testing.assert_allclose(scenario_from_dict(data, "u.toml").dynamics().u_max, bound)
+    else:
+        with pytest.raises(ScenarioError, match=r"^u\.toml: robot\.u_max: "):
+            scenario_from_dict(data, "u.toml")

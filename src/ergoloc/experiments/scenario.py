@@ -270,7 +270,7 @@ class RobotConfig(_Table):
 
     dynamics: Literal["single_integrator", "double_integrator", "unicycle"]
     dt: float = Field(gt=0)
-    u_max: float = Field(gt=0)
+    u_max: float | list[float]
     x0: list[float]
     backend: Literal["kinematic", "mujoco", "sphero", "ros"] = "kinematic"
     options: dict[str, Any] = Field(default_factory=dict)
@@ -396,6 +396,7 @@ class Scenario(_Table):
         _check_start("robot.x0", self.robot.x0, lower, upper, env, "the domain")
         if self.robot.dynamics == "unicycle" and dim != 2:
             raise ValueError(f"robot.dynamics: 'unicycle' is planar, the domain is {dim}-D")
+        self._check_input_bound()
         if self.sensor.mode == "collision" and self.robot.backend == "kinematic":
             raise ValueError("sensor.mode: 'collision' readings need a physics or hardware "
                              "backend (robot.backend = 'mujoco', 'sphero' or 'ros'), got "
@@ -403,6 +404,20 @@ class Scenario(_Table):
         if self.localize is not None:
             self._check_localize(env)
         return self
+
+    def _check_input_bound(self) -> None:
+        u_max = self.robot.u_max
+        values = u_max if isinstance(u_max, list) else [u_max]
+        if not values or not all(math.isfinite(v) and v > 0 for v in values):
+            raise ValueError(f"robot.u_max: must be > 0 (one number, or one per input), got "
+                             f"{u_max}")
+        if isinstance(u_max, list) and self.robot.backend != "kinematic":
+            raise ValueError(f"robot.u_max: the {self.robot.backend} backend takes one number, "
+                             f"got {u_max}")
+        try:
+            self.dynamics()
+        except ValueError as err:
+            raise ValueError(f"robot.{err}") from None
 
     def _check_localize(self, env: Environment) -> None:
         loc = self.localize
