@@ -5,7 +5,7 @@ from PIL import Image
 from ergoloc.grids import grid_points
 from ergoloc.viz import plot_error_vs_time, plot_localization_snapshots
 from ergoloc.viz._checks import alphas
-from ergoloc.viz._layers import belief_style
+from ergoloc.viz._layers import belief_style, scaled_to_percentile
 
 LO, HI = np.zeros(2), np.ones(2)
 
@@ -156,3 +156,35 @@ def test_error_vs_time_bad_input(tmp_path, field, kwargs):
     with pytest.raises(ValueError, match=rf"^{field}: "):
         plot_error_vs_time(tmp_path / "e.png", **args)
     assert list(tmp_path.iterdir()) == []
+
+
+def _broad_with_peak(peak=40.0):
+    pts = grid_points(LO, HI, (25, 25))
+    eid = np.exp(-np.sum((pts - [0.6, 0.4]) ** 2, axis=1) / 0.05).reshape(25, 25)
+    eid[12, 15] = peak
+    return eid
+
+
+def test_eid_scaling_by_percentile_of_nonzero_cells():
+    eid = _broad_with_peak()
+    scaled = scaled_to_percentile(eid, 99.0)
+    broad = np.delete(scaled.ravel(), 12 * 25 + 15)
+    assert scaled[12, 15] > 10.0
+    assert 0.9 < broad.max() < 1.1  # the broad part spans the colour range
+    assert np.mean(scaled >= 1.0) < 0.02  # only the top cells saturate
+    sparse = np.zeros((20, 20))
+    sparse[0, :5] = [1.0, 2.0, 3.0, 4.0, 5.0]
+    np.testing.assert_allclose(scaled_to_percentile(sparse, 99.0)[0, :5],
+                               np.arange(1.0, 6.0) / 4.96)
+    assert not scaled_to_percentile(sparse, 99.0)[1:].any()
+    np.testing.assert_array_equal(scaled_to_percentile(np.zeros((3, 4)), 99.0), 0.0)
+
+
+def test_sharp_eid_peak_leaves_the_rest_of_the_density_coloured(tmp_path):
+    snaps = [{"t": 0.0, "eid": _broad_with_peak(), "belief_outlines": []}]
+    px = _pixels(plot_localization_snapshots(tmp_path / "f.png", snaps, LO, HI, [],
+                                             np.zeros((0, 2)), np.zeros(0)))
+    panel = px[:, : int(0.7 * px.shape[1])]  # left of the colour bar
+    orange = (panel[..., 0] > 200) & (panel[..., 2] < 80) & (panel[..., 1] < 160)
+    # Scaled by the maximum, only the peak cell would be orange (about 60 pixels).
+    assert orange.sum() > 2000

@@ -26,7 +26,7 @@ from matplotlib import colormaps
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import PolyCollection
-from matplotlib.colors import Colormap, ListedColormap, to_rgba
+from matplotlib.colors import Colormap, ListedColormap, Normalize, PowerNorm, to_rgba
 from matplotlib.figure import Figure
 from matplotlib.image import AxesImage
 from matplotlib.lines import Line2D
@@ -43,7 +43,11 @@ CONTACT_COLOR = "#ff8c00"
 BELIEF_COLOR = "#2ca02c"
 PROGRESS_COLOR = "0.35"
 LIKELIHOOD_LABEL = "p(y = 1 | s)"
-EID_LABEL = "EID (scaled to max 1)"
+# The EID is divided by the 99th percentile of its nonzero cells and coloured by the square
+# root (saturating above 1), so that a sharp peak does not wash out the rest of the density.
+EID_PERCENTILE = 99.0
+EID_GAMMA = 0.5
+EID_LABEL = "EID / 99th pct. of nonzero cells (sqrt scale)"
 
 
 def new_figure(figsize: tuple[float, float], dpi: float) -> Figure:
@@ -119,17 +123,52 @@ def resolve_vmax(vmax: float | None, grids: Sequence[np.ndarray]) -> float:
     return top if top > 0 else 1.0
 
 
-def scaled_to_max(values: np.ndarray) -> np.ndarray:
-    """``values / max(values)``, or zeros if the maximum is 0."""
-    top = float(values.max())
-    return values / top if top > 0 else np.zeros_like(values)
+def scaled_to_percentile(values: np.ndarray, q: float) -> np.ndarray:
+    """``values`` divided by the ``q``-th percentile of its positive entries.
+
+    Entries above that percentile become > 1.  Zeros if no entry is positive.
+    """
+    positive = values[values > 0]
+    if positive.size == 0:
+        return np.zeros_like(values)
+    return values / float(np.percentile(positive, q))
+
+
+def _image(ax: Axes, values: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+           cmap: str | Colormap, norm: Normalize) -> AxesImage:
+    return ax.imshow(values, origin="lower", extent=(lower[0], upper[0], lower[1], upper[1]),
+                     cmap=cmap, norm=norm, interpolation="nearest", aspect="equal")
 
 
 def draw_field(ax: Axes, values: np.ndarray, lower: np.ndarray, upper: np.ndarray,
                cmap: str | Colormap, vmax: float) -> AxesImage:
-    """Image of a ``(ny, nx)`` field over the box with colour range ``[0, vmax]``."""
-    return ax.imshow(values, origin="lower", extent=(lower[0], upper[0], lower[1], upper[1]),
-                     cmap=cmap, vmin=0.0, vmax=vmax, interpolation="nearest", aspect="equal")
+    """Image of a ``(ny, nx)`` field over the box with linear colour range ``[0, vmax]``."""
+    return _image(ax, values, lower, upper, cmap, Normalize(vmin=0.0, vmax=vmax))
+
+
+def draw_eid(ax: Axes, eid: np.ndarray | None, lower: np.ndarray, upper: np.ndarray
+             ) -> AxesImage:
+    """Image of an EID ``(ny, nx)`` over the box, see :func:`set_eid`.
+
+    The image exists even when ``eid`` is None (then hidden) so that an
+    animation can show it in later frames.
+    """
+    image = _image(ax, np.zeros((1, 1)), lower, upper, EID_CMAP,
+                   PowerNorm(EID_GAMMA, vmin=0.0, vmax=1.0))
+    set_eid(image, eid)
+    return image
+
+
+def set_eid(image: AxesImage, eid: np.ndarray | None) -> None:
+    """Show ``eid (ny, nx)`` divided by the 99th percentile of its nonzero cells.
+
+    The colour is ``min(scaled, 1) ** EID_GAMMA`` (cells above the percentile
+    saturate; colour bars show that with ``extend="max"``).  Hides the image
+    when ``eid`` is None.
+    """
+    if eid is not None:
+        image.set_data(scaled_to_percentile(eid, EID_PERCENTILE))
+    image.set_visible(eid is not None)
 
 
 def draw_outlines(ax: Axes, outlines: Sequence[np.ndarray], color: str,

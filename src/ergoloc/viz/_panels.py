@@ -5,10 +5,11 @@
 exploration trajectory in red and the contact points.
 
 *Localization panel* (stage 2, paper Fig. 5 and Fig. 6 c-d): the expected
-information density (EID, paper Eq. 5) in the background scaled to maximum 1,
-the belief ``p(theta)`` as transparent transformed objects (one set of
-outlines per sampled particle), the true objects in black and the trajectory
-in blue.
+information density (EID, paper Eq. 5) in the background, divided by the 99th
+percentile of its nonzero cells on a square-root colour scale that saturates
+above 1 (so a sharp peak leaves the rest visible), the belief ``p(theta)`` as
+transparent transformed objects (one set of outlines per sampled particle),
+the true objects in black and the trajectory in blue.
 
 Recommended import::
 
@@ -144,15 +145,9 @@ def draw_localization(ax: Axes, lower: np.ndarray, upper: np.ndarray, eid: np.nd
                       belief: Sequence[Sequence[np.ndarray]], alpha: np.ndarray,
                       truth: Sequence[np.ndarray], path: np.ndarray, belief_color: str
                       ) -> LocalizationArtists:
-    """Draw a localization panel.
-
-    The EID image always exists (hidden when ``eid`` is None) so that an
-    animation can show it in later frames.
-    """
+    """Draw a localization panel (the EID image exists, hidden, when ``eid`` is None)."""
     layers.box_axes(ax, lower, upper)
-    shown = np.zeros((1, 1)) if eid is None else layers.scaled_to_max(eid)
-    image = layers.draw_field(ax, shown, lower, upper, layers.EID_CMAP, 1.0)
-    image.set_visible(eid is not None)
+    image = layers.draw_eid(ax, eid, lower, upper)
     coll = layers.draw_belief(ax, belief, alpha, belief_color)
     layers.draw_outlines(ax, truth, layers.TRUTH_COLOR)
     line = layers.draw_path(ax, path, layers.LOCALIZE_COLOR)

@@ -212,14 +212,12 @@ def animate_localization(path: str | os.PathLike, frames: Sequence[dict[str, Any
     art = panels.draw_localization(ax, lo, hi, first.eid, first.belief, first.alpha, truth,
                                    panels.until(traj, traj_t, first.t), belief_color)
     if any(s.eid is not None for s in snaps):
-        fig.colorbar(art.image, ax=ax, label=layers.EID_LABEL, shrink=0.8)
+        fig.colorbar(art.image, ax=ax, label=layers.EID_LABEL, shrink=0.8, extend="max")
     title = ax.set_title(_localization_title(first.t))
 
     def show(i: int) -> None:
         snap = snaps[i]
-        if snap.eid is not None:
-            art.image.set_data(layers.scaled_to_max(snap.eid))
-        art.image.set_visible(snap.eid is not None)
+        layers.set_eid(art.image, snap.eid)
         polys, face, edge = layers.belief_style(snap.belief, snap.alpha, belief_color)
         art.belief.set_verts(polys)
         art.belief.set_facecolor(face)

@@ -149,7 +149,8 @@ def plot_comparison_fig6(path: str | os.PathLike, model_panels: Mapping[str, dic
         axes[1, j].set_title(f"({chr(97 + n + j)}) {name}: localization", fontsize=10)
     fig.colorbar(image, ax=axes[0, :], label=layers.LIKELIHOOD_LABEL, shrink=0.85)
     if eid_image is not None:
-        fig.colorbar(eid_image, ax=axes[1, :], label=layers.EID_LABEL, shrink=0.85)
+        fig.colorbar(eid_image, ax=axes[1, :], label=layers.EID_LABEL, shrink=0.85,
+                     extend="max")
     handles = (panels.model_handles(with_contacts, "trajectory (model)")
                + panels.localization_handles(belief_color, "trajectory (localization)"))
     fig.legend(handles=handles, loc="outside lower center", ncols=3, frameon=False, fontsize=8)

@@ -2,9 +2,11 @@
 
 * :func:`plot_localization_snapshots` -- paper Fig. 5: a row of panels at
   several times, each with the expected information density (EID, Eq. 5) in
-  the background scaled to maximum 1, the belief ``p(theta)`` drawn as the
-  objects transformed by a few sampled particles (transparent green), the
-  true objects in black and the trajectory up to that time in blue.
+  the background (divided by the 99th percentile of its nonzero cells, on a
+  square-root colour scale that saturates above 1), the belief ``p(theta)``
+  drawn as the objects transformed by a few sampled particles (transparent
+  green), the true objects in black and the trajectory up to that time in
+  blue.
 * :func:`plot_error_vs_time` -- the translation error ``||t_hat - t||`` and
   the rotation error ``|wrap(phi_hat - phi)|`` of the estimate over time, on
   two stacked axes with the success thresholds dashed.
@@ -94,7 +96,7 @@ def plot_localization_snapshots(path: str | os.PathLike, snapshots: Sequence[dic
         if snap.eid is not None:
             image = art.image
     if image is not None:
-        fig.colorbar(image, ax=axes, label=layers.EID_LABEL, shrink=0.85)
+        fig.colorbar(image, ax=axes, label=layers.EID_LABEL, shrink=0.85, extend="max")
     fig.legend(handles=panels.localization_handles(belief_color), loc="outside lower center",
                ncols=3, frameon=False)
     if title is not None:
