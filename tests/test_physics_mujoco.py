@@ -163,3 +163,24 @@ def test_length_scale_maps_domain_to_metres():
     top = np.max(np.linalg.norm(np.diff(rec["true_position"], axis=0), axis=1)) / 0.05
     assert top <= robot.drive.max_speed / 0.5 * 1.05
     assert math.isclose(robot.command.max_speed, robot.drive.max_speed / 0.5)
+
+
+def test_reading_placed_at_the_collision_event():
+    def first_reading(reading_position, predict):
+        robot = MujocoRobot([BOX], [0, 0], [1, 1], [0.3, 0.5], rate_hz=4.0, collision=QUIET,
+                            tracker={"predict": predict}, reading_position=reading_position)
+        robot.reset(seed=1)
+        _drive(robot, [1.0, 0.0], 2.0)
+        rec = robot.recorded()
+        hit = rec["reading"] > 0
+        assert hit.any() and rec["t"][hit][0] - rec["detection_t"][0] > 0.05
+        return rec["position"][hit][0] - [0.6 - R, 0.5]
+
+    # Latency-compensated estimate at the IMU event: at the face the robot hit.
+    assert np.all(np.abs(first_reading("event", True)) < 4e-3)
+    # The estimate predicted to the later sample overshoots into the box (the
+    # robot stopped); the plain estimate at the event lags behind by the latency.
+    assert first_reading("sample", True)[0] > 0.02
+    assert first_reading("event", False)[0] < -0.02
+    with pytest.raises(ValueError, match="reading_position"):
+        MujocoRobot([BOX], [0, 0], [1, 1], [0.3, 0.5], reading_position="later")

@@ -128,8 +128,33 @@ def test_alpha_beta_smooths_noise():
     assert 0.3 * 0.002 < est[:, 0].std() < 0.8 * 0.002
 
 
+def test_tracker_prediction_compensates_latency():
+    def run(predict):
+        cfg = TrackerConfig(rate_hz=30.0, noise_sd=0.0, latency=0.05, predict=predict)
+        tr = OverheadTracker(cfg)
+        rng = np.random.default_rng(0)
+        tr.reset(0.0, [0.0, 0.0])
+        dt = 0.002
+        for n in range(1, 2001):
+            t = n * dt
+            tr.capture(t, [0.3 * t, -0.1 * t], rng)
+            tr.deliver(t)
+        return tr
+
+    t = 4.0
+    truth = np.array([0.3 * t, -0.1 * t])
+    plain, predicted = run(False), run(True)
+    np.testing.assert_array_equal(plain.estimate(t)[0], plain.estimate()[0])
+    lag = np.linalg.norm(plain.estimate(t)[0] - truth)
+    assert lag > 0.3 * 0.05
+    np.testing.assert_allclose(predicted.estimate(t)[0], truth, atol=1e-6)
+    np.testing.assert_allclose(predicted.estimate(t)[1], [0.3, -0.1], atol=1e-6)
+    np.testing.assert_array_equal(predicted.estimate()[0], plain.estimate()[0])
+
+
 @pytest.mark.parametrize(
-    "kwargs", [{"rate_hz": 0.0}, {"noise_sd": -1.0}, {"latency": -0.1}, {"alpha": 0.0}]
+    "kwargs",
+    [{"rate_hz": 0.0}, {"noise_sd": -1.0}, {"latency": -0.1}, {"alpha": 0.0}, {"predict": 1}],
 )
 def test_tracker_config_validation(kwargs):
     with pytest.raises(ValueError, match="tracker."):

@@ -26,11 +26,16 @@ modelled the way the real system works:
 4. Position.  A simulated overhead camera
    (:mod:`~ergoloc.world.physics.tracker`) with noise and latency; the state
    ``[position, velocity]`` given to the controller is its alpha-beta
-   estimate.
+   estimate (predicted forward by the latency with ``tracker.predict``).
 
 Sensor samples are taken at ``k / rate_hz`` since reset: reading 1 if a
-collision was reported since the previous sample, position and state from
-the tracker's estimate.  Time advances in whole physics steps, so
+collision was reported since the previous sample, state from the tracker's
+estimate at the sample time.  The position of a sample is the tracker's
+estimate at the sample time, except with ``reading_position = "event"``
+for a reading 1: then it is the estimate at the instant the IMU reported the
+(first) collision, the time stamp a real system attaches to a collision
+event, so a reading is not placed where the robot rebounded to by the next
+sample.  Time advances in whole physics steps, so
 ``duration`` must be a multiple of ``dt_physics``.
 
 Randomness (tracker and IMU noise) comes only from the generator given to
@@ -63,6 +68,7 @@ from ergoloc.world.physics.tracker import OverheadTracker, TrackerConfig
 from ergoloc.world.robot import Observation
 
 _EPS_T = 1e-9
+READING_POSITIONS = ("sample", "event")
 BUMP_MERGE_GAP = 0.25
 """Contacts less than this many seconds apart form one bump (rebounds), s."""
 
@@ -122,6 +128,9 @@ class MujocoRobot:
         Metres per domain unit.
     walls : bool
         Arena walls at the domain bounds.
+    reading_position : {"sample", "event"}
+        Where a reading 1 is placed: the position estimate at the sensor
+        sample, or at the IMU event (see the module docstring).
     object_height : float
         Height of the object prisms (m).
     n_outline : int
@@ -145,12 +154,18 @@ class MujocoRobot:
         u_max: float = 1.0,
         length_scale: float = 1.0,
         walls: bool = True,
+        reading_position: str = "sample",
         object_height: float = 0.1,
         n_outline: int = 64,
     ):
         mujoco = import_mujoco()
         if not (math.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"rate_hz: must be > 0, got {rate_hz}")
+        if reading_position not in READING_POSITIONS:
+            raise ValueError(
+                f"reading_position: must be one of {READING_POSITIONS}, got {reading_position!r}"
+            )
+        self.reading_position = reading_position
         if rng is not None and not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
         self.collision_config = _config(CollisionConfig, collision, "collision")
@@ -216,6 +231,7 @@ class MujocoRobot:
         self._next_imu = 1
         self._next_sample = 1
         self._latched_event = False
+        self._event_position: np.ndarray | None = None
         self._latched_contact = False
         self._latched_object = -1
         self._in_contact = False
@@ -348,11 +364,15 @@ class MujocoRobot:
         self._imu_count = 0
         f = self._speed_cmd / self.drive.max_speed
         if self.detector.process(t, body_frame(a_mean, self._psi), f, self.rng):
+            if not self._latched_event:
+                self._event_position = self.tracker.estimate(t)[0]
             self._latched_event = True
             self._detections.append(t)
 
     def _sensor_sample(self, out: dict) -> None:
-        p_m, v_m = self.tracker.estimate()
+        p_m, v_m = self.tracker.estimate(self.t)
+        if self._latched_event and self.reading_position == "event":
+            p_m = self._event_position
         p = p_m / self.length_scale
         v = v_m / self.length_scale
         log = self._log
@@ -369,6 +389,7 @@ class MujocoRobot:
         out["p"].append(p)
         out["y"].append(int(self._latched_event))
         self._latched_event = False
+        self._event_position = None
         self._latched_contact = False
         self._latched_object = -1
 
@@ -410,7 +431,7 @@ class MujocoRobot:
             while self._next_sample * sample_period <= t + _EPS_T:
                 self._sensor_sample(out)
                 self._next_sample += 1
-        p_m, v_m = self.tracker.estimate()
+        p_m, v_m = self.tracker.estimate(self.t)
         p = p_m / self.length_scale
         return Observation(
             t=self.t,

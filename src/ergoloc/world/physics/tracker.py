@@ -22,11 +22,21 @@ target).  With ``dt_j`` the time between frames::
     v      = v + (beta / dt_j) r
 
 Default ``alpha = 0.5`` and the critically damped (Benedict-Bordner) choice
-``beta = alpha^2 / (2 - alpha) = 1/6``.  The estimate is reported as of the
-last delivered frame, without extrapolation or latency compensation, as a
-plain camera pipeline would: the state the controller sees lags the robot by
-the latency plus up to one frame period, and the data-driven measurement
-model absorbs that lag (paper Sec. VIII-A).
+``beta = alpha^2 / (2 - alpha) = 1/6``.
+
+By default the estimate is reported as of the last delivered frame, as a
+plain camera pipeline would: it lags the robot by the latency plus up to one
+frame period, and the data-driven measurement model absorbs that lag (paper
+Sec. VIII-A).  With ``predict = True`` the tracker compensates the latency:
+the estimate asked for at time ``t`` is the filter state predicted forward
+with its velocity from the capture time ``t_j`` of the last delivered frame,
+
+    p(t) = p + v (t - t_j),
+
+exact for a robot moving at constant velocity.  It overshoots for at most
+one latency after a sudden stop (an impact), which is why it suits the
+position of a collision at the instant the IMU reports it: up to the impact
+the robot moved at the velocity the filter has.
 
 Recommended import::
 
@@ -57,6 +67,9 @@ class TrackerConfig:
     alpha, beta : float
         Alpha-beta filter gains, ``0 < alpha <= 1``, ``0 <= beta < 2``;
         ``beta=None`` picks ``alpha^2 / (2 - alpha)``.
+    predict : bool
+        Compensate the latency by predicting the estimate forward to the
+        time it is asked for (see the module docstring).
     """
 
     rate_hz: float = 30.0
@@ -64,6 +77,7 @@ class TrackerConfig:
     latency: float = 0.05
     alpha: float = 0.5
     beta: float | None = None
+    predict: bool = False
 
     def __post_init__(self):
         if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
@@ -76,6 +90,8 @@ class TrackerConfig:
             raise ValueError(f"tracker.alpha: must be in (0, 1], got {self.alpha}")
         if self.beta is not None and not 0.0 <= self.beta < 2.0:
             raise ValueError(f"tracker.beta: must be in [0, 2), got {self.beta}")
+        if not isinstance(self.predict, bool):
+            raise ValueError(f"tracker.predict: must be true or false, got {self.predict!r}")
 
     @property
     def beta_value(self) -> float:
@@ -171,6 +187,19 @@ class OverheadTracker:
             self.filter.update(t_frame, z)
             self.last_frame = z
 
-    def estimate(self) -> tuple[np.ndarray, np.ndarray]:
-        """Current ``(position (2,), velocity (2,))`` estimate (m, m/s)."""
-        return self.filter.position.copy(), self.filter.velocity.copy()
+    def estimate(self, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Current ``(position (2,), velocity (2,))`` estimate (m, m/s).
+
+        Parameters
+        ----------
+        t : float, optional
+            Time (s) the estimate is for.  With ``predict`` the position is
+            predicted forward from the last delivered frame's capture time to
+            ``t``; without ``predict``, or without ``t``, it is the estimate
+            as of that frame.
+        """
+        f = self.filter
+        position = f.position.copy()
+        if self.config.predict and t is not None and f.t is not None:
+            position += f.velocity * max(float(t) - f.t, 0.0)
+        return position, f.velocity.copy()

@@ -1,0 +1,46 @@
+"""End to end: both stages of the Sphero scenario on the MuJoCo robot, a few seconds each."""
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from ergoloc.experiments.explore import explore  # noqa: E402
+from ergoloc.experiments.localize import localize  # noqa: E402
+from ergoloc.experiments.scenario import scenario_from_dict  # noqa: E402
+
+SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "sphero-experiment.toml"
+R = 0.0365
+
+
+def _scenario():
+    with SCENARIO.open("rb") as fh:
+        return scenario_from_dict(tomllib.load(fh), source=str(SCENARIO))
+
+
+def test_explore_and_localize_run_on_the_mujoco_robot():
+    sc = _scenario()
+    result = explore(sc, seed=0, duration=4.0)
+    m = result.metrics
+    assert m["samples"] == round(4.0 * sc.sensor.rate_hz)
+    np.testing.assert_allclose(np.diff(result.sample_t), 1.0 / sc.sensor.rate_hz, atol=1e-9)
+    assert result.contact_margin == pytest.approx(R)
+    assert set(np.unique(result.readings)) <= {0, 1}
+    assert result.model.shape == (sc.explore.grid, sc.explore.grid)
+    p = result.model.contact_likelihood(result.sample_positions.clip(0.0, 1.0))
+    assert np.all((p >= 0) & (p <= 1))
+    start = np.linalg.norm(result.sample_positions[0] - np.asarray(sc.robot.x0))
+    assert start < 0.05
+    again = explore(sc, seed=0, duration=4.0)
+    np.testing.assert_array_equal(again.sample_positions, result.sample_positions)
+
+    loc = localize(sc, result.model, seed=0, duration=2.0, particles=200)
+    assert loc.estimates.shape == (round(2.0 / sc.robot.dt), 3)
+    assert loc.readings.size == round(2.0 * sc.sensor.rate_hz)
+    lo, hi = np.asarray(sc.localize.prior_lower), np.asarray(sc.localize.prior_upper)
+    assert np.all(loc.estimates[:, :2] >= lo[:2] - 1e-9)
+    assert np.all(loc.estimates[:, :2] <= hi[:2] + 1e-9)
+    assert np.isfinite(loc.metrics["translation_error"])
