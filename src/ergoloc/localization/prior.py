@@ -110,7 +110,7 @@ class ContainedPrior(BoxPrior):
     """
 
     #: Stratified grid (t_x, t_y, phi cells) used to compute the admissible fraction.
-    VOLUME_GRID = (48, 48, 96)
+    VOLUME_GRID = (32, 32, 64)
 
     def __init__(self, lower, upper, support, centre, search_lower, search_upper,
                  margin: float = 0.0):
