@@ -1,7 +1,8 @@
 """MuJoCo Sphero benchmark: wall time per simulated second (paper Sec. VIII).
 
-The robot of ``scenarios/sphero-experiment.toml`` (three objects, walls,
-dt_physics = 2 ms, 20 Hz sensor, 30 Hz tracker, 100 Hz IMU detector) is
+The robot of ``scenarios/sphero-experiment.toml`` (three objects,
+dt_physics = 2 ms, 20 Hz sensor, 30 Hz tracker, 100 Hz IMU detector; arena
+walls added, as the random drive has no barrier keeping it in the box) is
 driven for 20 simulated seconds by a seeded smooth random acceleration
 command (an Ornstein-Uhlenbeck process clipped to |u_i| <= 1, 0.05 s control
 steps) that makes it bump into the objects and walls.  Reported:
@@ -50,7 +51,7 @@ def _robot(scenario):
         scenario.robot.x0,
         rate_hz=scenario.sensor.rate_hz,
         u_max=scenario.robot.u_max,
-        **dict(scenario.robot.options),
+        **{**dict(scenario.robot.options), "walls": True},
     )
 
 

@@ -36,7 +36,8 @@ def test_sphero_scenario_builds_the_mujoco_robot(stage):
     robot.reset(seed=0)
     assert robot.collision_config.x_threshold == s.robot.options["collision"]["x_threshold"]
     assert robot.tracker_config.latency == s.robot.options["tracker"]["latency"]
-    assert sorted(set(robot.scene.geom_object.values())) == [-2, 0, 1, 2]
+    assert sorted(set(robot.scene.geom_object.values())) == [0, 1, 2]
+    assert robot.reading_position == "event" and robot.tracker_config.predict
     for _ in range(20):
         obs = robot.step(np.array([1.0, 1.0]), s.robot.dt)
     assert obs.t == pytest.approx(1.0)
