@@ -45,8 +45,9 @@ def _stage2_iteration(scenario, model, seconds: float = 20.0) -> dict:
     loc = scenario.localize
     rng = np.random.default_rng(0)
     likelihood = ContactLikelihood(model)
-    pf = ParticleFilter(likelihood, loc.prior_lower, loc.prior_upper, 1000, rng=rng)
     lower, upper = np.asarray(loc.search_lower), np.asarray(loc.search_upper)
+    pf = ParticleFilter(likelihood, loc.prior_lower, loc.prior_upper, 1000, rng=rng,
+                        search_box=(lower, upper))
     basis = CosineBasis(lower, upper, 10)
     dyn = scenario.dynamics()
     dt = scenario.robot.dt

@@ -131,3 +131,12 @@ def test_localize_rejects_bad_input(paper, stage1):
     data.pop("localize")
     with pytest.raises(ValueError, match="localize"):
         localize(scenario_from_dict(data), stage1.model, duration=1.0)
+
+
+def test_durations_shorter_than_a_step_are_rejected(paper, stage1):
+    with pytest.raises(ValueError, match="duration"):
+        explore(paper, duration=0.01)
+    with pytest.raises(ValueError, match="duration"):
+        localize(paper, stage1.model, duration=0.01)
+    with pytest.raises(ValueError, match="particles"):
+        localize(paper, stage1.model, duration=1.0, particles=2.5)

@@ -185,7 +185,7 @@ BAD_2D = [
      "must be an integer"),
     ([("duration = 60.0\ntheta", "duration = 0.0\ntheta")], "localize.duration", "must be > 0"),
     ([("particles = 1000", "particles = true")], "localize.particles", "must be an integer"),
-    ([("particles = 1000", "particles = 0")], "localize.particles", "must be >= 1"),
+    ([("particles = 1000", "particles = 1")], "localize.particles", "must be >= 2"),
     ([("theta = [0.5, 0.6, -1.1]", "theta = [0.5, 0.6]")], "localize.theta", "must have 3"),
     ([("theta = [0.5, 0.6, -1.1]", "theta = [1.1, 0.6, -1.1]")], "localize.theta",
      "moves objects[0] out of the search space"),

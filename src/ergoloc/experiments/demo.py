@@ -4,7 +4,8 @@ Stage 1 explores ``scenarios/paper-2d.toml`` (a circle, a square and an
 oval, paper Sec. VII) and freezes the learned model; stage 2 localizes the
 moved environment with that model.  Outputs go to ``<out>/explore`` and
 ``<out>/localize`` plus ``<out>/summary.json``.  A previous demo directory at
-``out`` is replaced only once the new one is complete.
+``out`` (one holding nothing but those three entries) is replaced only once
+the new one is complete; any other existing path is refused.
 
 Recommended import::
 
@@ -26,6 +27,14 @@ from ergoloc.experiments.scenario import load_scenario
 
 #: The scenario of the demo, relative to the project root.
 DEMO_SCENARIO = Path("scenarios") / "paper-2d.toml"
+
+
+#: What a demo directory holds; only such a directory (or an empty one) is replaced.
+DEMO_ENTRIES = frozenset({"explore", "localize", "summary.json"})
+
+
+def _is_demo_directory(path: Path) -> bool:
+    return path.is_dir() and {p.name for p in path.iterdir()} <= DEMO_ENTRIES
 
 
 def default_scenario() -> Path:
@@ -61,9 +70,10 @@ def run_demo(out="runs/demo", *, scenario_path=DEMO_SCENARIO, seed: int = 0,
     """
     scenario = load_scenario(scenario_path)
     target = Path(out)
+    if target.exists() and not _is_demo_directory(target):
+        raise ValueError(f"out: {str(target)!r} exists and is not a previous demo directory "
+                         f"(which holds only {', '.join(sorted(DEMO_ENTRIES))})")
     target.parent.mkdir(parents=True, exist_ok=True)
-    if target.exists() and not target.is_dir():
-        raise ValueError(f"out: {str(target)!r} exists and is not a directory")
 
     def stage_progress(stage: str):
         return None if progress is None else (lambda i, n: progress(stage, i, n))

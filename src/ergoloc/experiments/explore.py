@@ -42,7 +42,7 @@ from ergoloc.experiments.metrics import model_scores, objects_found
 from ergoloc.experiments.robots import contact_margin, ground_truth, make_robot
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
-from ergoloc.experiments.streams import integer_seed, trial_streams
+from ergoloc.experiments.streams import control_steps, integer_seed, trial_streams
 from ergoloc.grids import grid_points
 from ergoloc.models import LEARNERS, GridModel, make_model
 from ergoloc.viz import animate_model_building, plot_likelihood_map, plot_likelihood_slices
@@ -169,7 +169,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
 
     obs = robot.reset()
     ctrl.reset(obs.state)
-    steps = int(round(duration / dt))
+    steps = control_steps(duration, dt)
     sample_t, sample_pos, readings = [], [], []
     frames: list = []
     online = hasattr(estimator, "partial_fit")

@@ -34,7 +34,7 @@ from ergoloc.experiments.metrics import pose_errors, time_to_converge
 from ergoloc.experiments.robots import make_robot
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
-from ergoloc.experiments.streams import trial_streams
+from ergoloc.experiments.streams import control_steps, trial_streams
 from ergoloc.localization import ContactLikelihood, ParticleFilter, expected_information_grid
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.models import GridModel
@@ -133,9 +133,10 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
     duration = loc.duration if duration is None else float(duration)
     if not duration > 0:
         raise ValueError(f"duration: must be > 0, got {duration}")
-    n_particles = loc.particles if particles is None else int(particles)
-    if n_particles < 2:
-        raise ValueError(f"particles: must be >= 2, got {n_particles}")
+    n_particles = loc.particles if particles is None else particles
+    if int(n_particles) != n_particles or n_particles < 2:
+        raise ValueError(f"particles: must be an integer >= 2, got {n_particles}")
+    n_particles = int(n_particles)
     streams = trial_streams(seed, "localize")
     fp, fn = scenario.sensor.false_positive, scenario.sensor.false_negative
     likelihood = ContactLikelihood(model, false_positive=fp, false_negative=fn)
@@ -160,7 +161,7 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
         p = likelihood.prob_contact(theta, points)
         return mutual_information(p, np.full(len(theta), 1.0 / len(theta)))
 
-    steps = int(round(duration / dt))
+    steps = control_steps(duration, dt)
     frame_steps = set(np.linspace(0, steps - 1, min(MAX_FRAMES, steps)).round().astype(int))
     wall_start = time.perf_counter()
     obs = robot.reset()

@@ -314,7 +314,7 @@ class LocalizeConfig(_Table):
     search_upper: list[float]
     prior_lower: list[float]
     prior_upper: list[float]
-    particles: int = Field(ge=1)
+    particles: int = Field(ge=2)
     x0: list[float]
     eid_period: float = Field(default=0.5, gt=0)
     eid_grid: int = Field(default=48, ge=2)

@@ -43,6 +43,28 @@ def trial_streams(seed: int, stage: str) -> dict[str, np.random.Generator]:
                                                                        strict=True)}
 
 
+def sweep_generator(seed: int) -> np.random.Generator:
+    """The generator that draws the true transforms of a sweep (its own seed branch)."""
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"seed: must be an integer >= 0, got {seed}")
+    return np.random.default_rng(np.random.SeedSequence([int(seed), 3]))
+
+
+def control_steps(duration: float, dt: float) -> int:
+    """Number of control steps of a run, ``round(duration / dt)``, at least one.
+
+    Raises
+    ------
+    ValueError
+        ``duration: ...`` when the duration is shorter than half a step.
+    """
+    steps = int(round(duration / dt))
+    if steps < 1:
+        raise ValueError(f"duration: must cover at least one control step of dt = {dt} s, "
+                         f"got {duration}")
+    return steps
+
+
 def integer_seed(rng: np.random.Generator) -> int:
     """A 31-bit integer drawn from ``rng`` for libraries that take ``random_state`` ints."""
     return int(rng.integers(0, 2**31 - 1))

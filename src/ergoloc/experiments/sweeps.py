@@ -23,6 +23,7 @@ from ergoloc.experiments.localize import localize
 from ergoloc.experiments.metrics import wilson_interval
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
+from ergoloc.experiments.streams import sweep_generator
 from ergoloc.models import GridModel
 from ergoloc.world.environment import MovedEnvironment
 
@@ -99,7 +100,7 @@ def transform_sweep(scenario: Scenario, model: GridModel, *, n: int = 20, seed: 
     """
     if int(jobs) != jobs or jobs < 1:
         raise ValueError(f"jobs: must be an integer >= 1, got {jobs}")
-    thetas = draw_transforms(scenario, n, np.random.default_rng([int(seed), 3]))
+    thetas = draw_transforms(scenario, n, sweep_generator(seed))
     tasks = [(scenario, model, th, int(seed) + i, duration, particles)
              for i, th in enumerate(thetas)]
     if jobs == 1:
