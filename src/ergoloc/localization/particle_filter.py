@@ -157,7 +157,7 @@ class ParticleFilter:
                  resample_threshold: float = 0.5, proposal_fraction: float = 0.3,
                  mh_steps: int = 3, jitter_scale: float = 0.5, jitter_floor=None,
                  history_cell: float | None = None, mh_budget: int = 3_000_000,
-                 search_box=None, support_level: float = 0.5, recent_anchor: float = 1.0):
+                 search_box=None, support_level: float = 0.5):
         if not isinstance(likelihood, ContactLikelihood):
             raise ValueError("likelihood: must be a ContactLikelihood")
         if not isinstance(rng, np.random.Generator):
@@ -176,9 +176,6 @@ class ParticleFilter:
             raise ValueError(f"mh_budget: must be >= 1, got {mh_budget}")
         if not 0.0 < support_level <= 1.0:
             raise ValueError(f"support_level: must be in (0, 1], got {support_level}")
-        if not 0.0 <= recent_anchor <= 1.0:
-            raise ValueError(f"recent_anchor: must be in [0, 1], got {recent_anchor}")
-        self.recent_anchor = float(recent_anchor)
         self.likelihood = likelihood
         self.prior = _make_prior(likelihood.model, prior_lower, prior_upper, search_box,
                                  support_level)
@@ -346,7 +343,7 @@ class ParticleFilter:
         self._log_w -= np.max(self._log_w)
         resampled = self._maybe_resample()
         if np.any(y):
-            self._contact_moves(self._contact_anchor())
+            self._contact_moves(self._last_contact)
         if resampled:
             self._random_walk_moves()
 
@@ -404,20 +401,6 @@ class ParticleFilter:
     def _angle_spread(self) -> float:
         _, cov = self.estimate()
         return float(np.clip(np.sqrt(max(cov[2, 2], 0.0)), self.jitter_floor[2], np.pi))
-
-    def _contact_anchor(self) -> np.ndarray:
-        """The contact whose contact set the next moves propose on.
-
-        The latest contact with probability ``recent_anchor``, else one drawn
-        uniformly from the history's contacts.  The choice does not depend on
-        the particles, so the mixture of moves (each leaving ``pi_n``
-        invariant) leaves ``pi_n`` invariant too; old anchors keep proposing
-        modes that the latest contact alone would not reach.
-        """
-        if self.recent_anchor >= 1.0 or self.rng.random() < self.recent_anchor:
-            return self._last_contact
-        contacts = self._history.points[self._history.readings]
-        return contacts[self.rng.integers(contacts.shape[0])]
 
     def _contact_moves(self, contact: np.ndarray) -> None:
         if self._proposal is None or not self._proposal.available:
