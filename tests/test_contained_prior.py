@@ -4,18 +4,19 @@ import numpy as np
 import pytest
 
 from ergoloc.localization import ContactLikelihood, ParticleFilter
-from ergoloc.localization.prior import BoxPrior, ContainedPrior
+from ergoloc.localization.prior import BoxPrior, ContainedPrior, environment_support
 from ergoloc.localization.synthetic import SmoothDiscsModel
 from ergoloc.world.transform import apply
 
 CENTRE = np.array([0.5, 0.5])
 LO, HI = np.array([0.0, 0.0, -np.pi]), np.array([1.2, 1.0, np.pi])
 SUPPORT = np.array([[0.2, 0.2], [0.8, 0.2], [0.8, 0.8], [0.2, 0.8], [0.5, 0.5]])
+WEIGHTS = np.ones(5)
 
 
 @pytest.fixture(scope="module")
 def prior():
-    return ContainedPrior(LO, HI, SUPPORT, CENTRE, [0, 0], [1.2, 1.2])
+    return ContainedPrior(LO, HI, SUPPORT, WEIGHTS, CENTRE, [0, 0], [1.2, 1.2], min_mass=1.0)
 
 
 def test_membership_matches_moving_the_support(prior):
@@ -25,8 +26,33 @@ def test_membership_matches_moving_the_support(prior):
     expected = np.all((moved >= 0) & (moved <= 1.2), axis=(1, 2))
     np.testing.assert_array_equal(prior.contains(theta), expected)
     assert 0 < expected.mean() < 1
-    # the interior point of the support never decides: only hull vertices are kept
-    assert len(prior.support) == 4
+
+
+def test_small_spurious_mass_does_not_veto_a_pose():
+    # a faint blob in the corner of P: the true pose moves it out of W, the objects stay in
+    support = np.vstack([SUPPORT, [[0.02, 0.98]]])
+    weights = np.append(WEIGHTS, 0.3)
+    theta = np.array([[0.5, 0.6, -1.1]])
+    assert not ContainedPrior(LO, HI, support, weights, CENTRE, [0, 0], [1.2, 1.2],
+                              min_mass=1.0).contains(theta)[0]
+    lenient = ContainedPrior(LO, HI, support, weights, CENTRE, [0, 0], [1.2, 1.2], min_mass=0.9)
+    assert lenient.contains(theta)[0]
+    assert lenient.inside_mass(theta)[0] == pytest.approx(5 / 5.3)
+
+
+def test_environment_support_weights_the_contrast():
+    values = np.full((8, 8), 0.1)
+    values[2:4, 5:7] = 0.9
+    values[6, 0] = 0.4  # below half the contrast: not part of the environment
+    pts, w = environment_support(values, [0, 0], [1, 1], level=0.5, cells=8)
+    assert pts.shape == (4, 2)
+    np.testing.assert_allclose(w, 0.8)
+    assert np.all((pts[:, 0] > 0.6) & (pts[:, 0] < 0.9) & (pts[:, 1] > 0.25) & (pts[:, 1] < 0.5))
+    pooled, wp = environment_support(values, [0, 0], [1, 1], level=0.5, cells=1)
+    np.testing.assert_allclose(pooled, [[0.75, 0.375]])
+    np.testing.assert_allclose(wp, [3.2])
+    empty, _ = environment_support(np.full((4, 4), 0.2), [0, 0], [1, 1])
+    assert empty.shape == (0, 2)
 
 
 def test_density_integrates_to_one(prior):
@@ -49,11 +75,15 @@ def test_samples_are_admissible_and_cover_the_set(prior):
 def test_impossible_constraint_is_reported():
     big = np.array([[-5.0, -5.0], [5.0, 5.0]])
     with pytest.raises(ValueError, match="prior_lower"):
-        ContainedPrior(LO, HI, big, CENTRE, [0, 0], [1.2, 1.2])
+        ContainedPrior(LO, HI, big, [1, 1], CENTRE, [0, 0], [1.2, 1.2], min_mass=1.0)
     with pytest.raises(ValueError, match="support"):
-        ContainedPrior(LO, HI, np.zeros((0, 2)), CENTRE, [0, 0], [1.2, 1.2])
+        ContainedPrior(LO, HI, np.zeros((0, 2)), [], CENTRE, [0, 0], [1.2, 1.2])
+    with pytest.raises(ValueError, match="weights"):
+        ContainedPrior(LO, HI, SUPPORT, np.zeros(5), CENTRE, [0, 0], [1.2, 1.2])
     with pytest.raises(ValueError, match="margin"):
-        ContainedPrior(LO, HI, SUPPORT, CENTRE, [0, 0], [1.2, 1.2], margin=-1.0)
+        ContainedPrior(LO, HI, SUPPORT, WEIGHTS, CENTRE, [0, 0], [1.2, 1.2], margin=-1.0)
+    with pytest.raises(ValueError, match="min_mass"):
+        ContainedPrior(LO, HI, SUPPORT, WEIGHTS, CENTRE, [0, 0], [1.2, 1.2], min_mass=0.0)
 
 
 def test_filter_keeps_particles_admissible():

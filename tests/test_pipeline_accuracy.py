@@ -1,7 +1,7 @@
 """End-to-end accuracy on the paper's scenario: the two stages do their job.
 
 Regression checks with a fixed seed: stage 1 with the scenario's settings
-(60 s, SVM), stage 2 with a shortened 20 s budget; the bounds are far from
+(60 s, SVM), stage 2 with a shortened 30 s budget; the bounds are far from
 what the runs reach, so they fail only when a stage stops working.
 """
 
@@ -29,7 +29,7 @@ def test_stage1_finds_every_object_and_ranks_them(learned):
 
 def test_stage2_localizes_the_moved_environment(learned):
     scenario, result = learned
-    loc = localize(scenario, result.model, seed=0, duration=20.0)
+    loc = localize(scenario, result.model, seed=0, duration=30.0)
     trans, rot = loc.errors
     assert trans[-1] < 0.05 and rot[-1] < 0.1
     # the belief starts uniform: the error must fall

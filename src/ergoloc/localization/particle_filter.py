@@ -78,11 +78,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ergoloc.grids import grid_points
 from ergoloc.localization.estimate import weighted_estimate
 from ergoloc.localization.history import MeasurementHistory
 from ergoloc.localization.likelihood import ContactLikelihood, as_readings
-from ergoloc.localization.prior import BoxPrior, ContainedPrior
+from ergoloc.localization.prior import BoxPrior, ContainedPrior, environment_support
 from ergoloc.localization.proposals import ContactProposal
 from ergoloc.localization.resampling import (
     effective_sample_size,
@@ -102,16 +101,13 @@ def _make_prior(model, prior_lower, prior_upper, search_box, support_level: floa
     values = getattr(model, "values", None)
     if values is None:
         raise ValueError("search_box: needs a model with a p grid ('values')")
-    values = np.asarray(values, dtype=float)
-    top = float(np.max(values))
-    if not top > 0:
+    points, weights = environment_support(values, model.lower, model.upper, support_level)
+    if points.shape[0] == 0:
         return BoxPrior(prior_lower, prior_upper)
-    support = grid_points(model.lower, model.upper, values.shape)[
-        values.reshape(-1) >= support_level * top]
     lo, hi = search_box
     cell = float(np.max((np.asarray(model.upper) - np.asarray(model.lower))
-                        / np.asarray(values.shape[::-1])))
-    return ContainedPrior(prior_lower, prior_upper, support, model.centre, lo, hi,
+                        / np.asarray(np.shape(values)[::-1])))
+    return ContainedPrior(prior_lower, prior_upper, points, weights, model.centre, lo, hi,
                           margin=cell)
 
 

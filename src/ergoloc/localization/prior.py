@@ -7,18 +7,18 @@ length of ``2 pi`` is the whole circle.  Angles are stored wrapped to
 ``(phi - lo_phi) mod 2 pi <= hi_phi - lo_phi``.
 
 :class:`ContainedPrior` restricts the box to the poses that keep the learned
-environment inside the search space W.
+environment (:func:`environment_support`) inside the search space W.
 
 Recommended import::
 
-    from ergoloc.localization.prior import BoxPrior, ContainedPrior
+    from ergoloc.localization.prior import BoxPrior, ContainedPrior, environment_support
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
+from ergoloc.grids import grid_points
 from ergoloc.world.transform import apply, wrap_angle
 
 _TWO_PI = 2.0 * np.pi
@@ -86,14 +86,17 @@ class ContainedPrior(BoxPrior):
     """Uniform prior over the poses of a box that keep the environment inside W.
 
     The problem of paper Sec. III gives a search space W "that has the
-    environment within it".  Poses that move part of the learned environment
-    out of W are therefore impossible a priori; without this constraint a
-    pose that explains the readings with one object while parking the others
-    outside W (where the robot can never disprove them) competes with the
-    truth.  The environment is represented by ``support``, model-frame points
-    of its likely-contact region; a pose is admissible when every vertex of
-    their convex hull lands inside W grown by ``margin`` (for a box W the
-    hull inside means every support point inside).
+    environment within it".  Poses that move the learned environment out of W
+    are therefore impossible a priori; without this constraint a pose that
+    explains the readings with one object while parking the others outside W
+    (where the robot can never disprove them) competes with the truth.
+
+    The environment is given as weighted model-frame points (its
+    likely-contact cells, weighted by their excess likelihood).  A pose is
+    admissible when at least ``min_mass`` of the weight lands inside W grown
+    by ``margin``: a learned model may hold small spurious blobs (false
+    alarms, a smeared kernel estimate) whose position says nothing about the
+    environment, and they must not veto the true pose.
 
     Parameters
     ----------
@@ -101,28 +104,45 @@ class ContainedPrior(BoxPrior):
         The pose box, as in :class:`BoxPrior`.
     support : array_like, shape (K, 2)
         Model-frame points of the environment, K >= 1.
+    weights : array_like, shape (K,)
+        Their non-negative weights, not all zero.
     centre : array_like, shape (2,)
         Centre of the model domain (transform convention).
     search_lower, search_upper : array_like, shape (2,)
         The search space W.
     margin : float
         Slack in W's length units, >= 0.
+    min_mass : float
+        Share of the weight that must land inside, in (0, 1].  The default
+        0.8 rejects poses that park a whole object of a few outside W (a third
+        of the mass for three similar objects) while tolerating spurious
+        blobs: on MuJoCo collision models the true pose kept 0.84-1.0 of the
+        mass inside, on the kinematic scenarios 1.0.
     """
 
     #: Stratified grid (t_x, t_y, phi cells) used to compute the admissible fraction.
     VOLUME_GRID = (32, 32, 64)
 
-    def __init__(self, lower, upper, support, centre, search_lower, search_upper,
-                 margin: float = 0.0):
+    def __init__(self, lower, upper, support, weights, centre, search_lower, search_upper,
+                 margin: float = 0.0, min_mass: float = 0.8):
         super().__init__(lower, upper)
         pts = np.asarray(support, dtype=float)
+        w = np.asarray(weights, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] == 0 or not np.all(
                 np.isfinite(pts)):
             raise ValueError(f"support: must be a finite (K, 2) array with K >= 1, got "
                              f"{pts.shape}")
+        if w.shape != (pts.shape[0],) or not np.all(np.isfinite(w)) or np.any(w < 0) or not (
+                w.sum() > 0):
+            raise ValueError(f"weights: must be {pts.shape[0]} non-negative numbers, not all "
+                             "zero")
         if not (np.isfinite(margin) and margin >= 0):
             raise ValueError(f"margin: must be >= 0, got {margin}")
-        self.support = _hull_vertices(pts)
+        if not 0.0 < min_mass <= 1.0:
+            raise ValueError(f"min_mass: must be in (0, 1], got {min_mass}")
+        self.support = pts
+        self.weights = w / w.sum()
+        self.min_mass = float(min_mass)
         self.centre = np.asarray(centre, dtype=float)
         self.search_lower = np.asarray(search_lower, dtype=float) - margin
         self.search_upper = np.asarray(search_upper, dtype=float) + margin
@@ -142,15 +162,21 @@ class ContainedPrior(BoxPrior):
         grid[:, 2] = wrap_angle(grid[:, 2])
         return grid
 
-    def contains(self, theta) -> np.ndarray:
-        """Whether poses are in the box and keep the support inside W, bool (P,)."""
+    def inside_mass(self, theta) -> np.ndarray:
+        """Share of the support weight that each pose keeps inside W, shape (P,)."""
         th = np.asarray(theta, dtype=float)
-        inside = super().contains(th)
-        if np.any(inside):
-            moved = apply(th[inside], self.support, self.centre)
-            ok = np.all((moved >= self.search_lower) & (moved <= self.search_upper), axis=(1, 2))
-            inside[np.flatnonzero(inside)[~ok]] = False
-        return inside
+        moved = apply(th, self.support, self.centre)
+        inside = np.all((moved >= self.search_lower) & (moved <= self.search_upper), axis=2)
+        return inside @ self.weights
+
+    def contains(self, theta) -> np.ndarray:
+        """Whether poses are in the box and keep the environment inside W, bool (P,)."""
+        th = np.asarray(theta, dtype=float)
+        ok = super().contains(th)
+        if np.any(ok):
+            idx = np.flatnonzero(ok)
+            ok[idx] = self.inside_mass(th[idx]) >= self.min_mass - 1e-12
+        return ok
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """``n`` admissible poses by rejection from the box, shape (n, 3)."""
@@ -161,11 +187,42 @@ class ContainedPrior(BoxPrior):
         return out[:n]
 
 
-def _hull_vertices(points: np.ndarray) -> np.ndarray:
-    """Vertices of the convex hull of 2-D points (the points themselves when degenerate)."""
-    if points.shape[0] < 3:
-        return points
-    try:
-        return points[ConvexHull(points).vertices]
-    except QhullError:
-        return points
+def environment_support(values, lower, upper, level: float = 0.5, cells: int = 16
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted points of the likely-contact region of a gridded model.
+
+    Cells with ``p >= b + level (max p - b)`` (``b`` the median p, the
+    background) carry weight ``p - b``; they are pooled into at most
+    ``cells`` x ``cells`` blocks of the domain (weighted centroid, summed
+    weight) so that pose checks stay cheap.
+
+    Parameters
+    ----------
+    values : ndarray, shape (ny, nx)
+        The model's p grid (image convention).
+    lower, upper : array_like, shape (2,)
+    level : float in (0, 1]
+    cells : int >= 1
+
+    Returns
+    -------
+    points : ndarray, shape (K, 2)
+    weights : ndarray, shape (K,)
+        Empty when the grid has no contrast (max p equal to the background).
+    """
+    p = np.asarray(values, dtype=float)
+    lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    background = float(np.median(p))
+    top = float(np.max(p))
+    if not top > background:
+        return np.zeros((0, 2)), np.zeros(0)
+    keep = (p >= background + level * (top - background)).reshape(-1)
+    pts = grid_points(lo, hi, p.shape)[keep]
+    w = p.reshape(-1)[keep] - background
+    block = np.floor((pts - lo) / (hi - lo) * cells).clip(0, cells - 1).astype(int)
+    key = block[:, 1] * cells + block[:, 0]
+    uniq, inv = np.unique(key, return_inverse=True)
+    mass = np.bincount(inv, weights=w, minlength=uniq.size)
+    centroid = np.stack([np.bincount(inv, weights=w * pts[:, d], minlength=uniq.size)
+                         for d in range(2)], axis=1) / mass[:, None]
+    return centroid, mass
