@@ -13,6 +13,7 @@ ENV = Environment([Circle([0.5, 0.5], 0.2), Rectangle([0.8, 0.2], [0.15, 0.15])]
 
 
 def make_robot(rate_hz=20.0, x0=(0.1, 0.1), dynamics=None, env=ENV, sensor=None, **kwargs):
+    kwargs.setdefault("rng", np.random.default_rng(0))
     return KinematicRobot(dynamics or DoubleIntegrator(2, 1.0), env,
                           sensor or ContactSensor(rate_hz=rate_hz), LOWER, UPPER, x0, **kwargs)
 
@@ -216,3 +217,10 @@ def test_step_before_reset_raises():
 def test_bad_construction_raises(kwargs, message):
     with pytest.raises(ValueError, match=message):
         make_robot(**kwargs)
+
+
+def test_reset_without_any_generator_is_refused():
+    robot = make_robot(rng=None)
+    with pytest.raises(ValueError, match="^seed: the robot has no noise generator"):
+        robot.reset()
+    assert robot.reset(seed=3).sample_readings.shape == (1,)

@@ -57,7 +57,8 @@ class KinematicRobot:
         Start position (at rest), inside the box.
     rng : numpy.random.Generator, optional
         Source of sensor noise; replaced by ``default_rng(seed)`` on
-        ``reset(seed)``.  Without both, a fresh unseeded generator is used.
+        ``reset(seed)``.  Without either, :meth:`reset` raises: randomness
+        only ever comes from a generator the caller chose.
     max_substep : float
         Longest integration sub-step in seconds, > 0.
     """
@@ -99,7 +100,7 @@ class KinematicRobot:
         self.upper = hi
         self.x0_position = x0
         self.max_substep = substep
-        self._rng = rng if rng is not None else np.random.default_rng()
+        self._rng = rng
         self._u_max = np.asarray(dynamics.u_max, dtype=float)
         self._x: np.ndarray | None = None
         self._t = 0.0
@@ -138,6 +139,9 @@ class KinematicRobot:
         """
         if seed is not None:
             self._rng = np.random.default_rng(seed)
+        if self._rng is None:
+            raise ValueError("seed: the robot has no noise generator; pass rng= to the "
+                             "constructor or reset(seed=...)")
         self._x = self.dynamics.initial_state(self.x0_position)
         self._t = 0.0
         self._next_sample = 1
