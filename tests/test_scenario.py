@@ -66,7 +66,7 @@ def test_paper_2d_is_the_contract():
         "double_integrator", 0.05, 1.0, [0.1, 0.1])
     assert s.robot.backend == "kinematic" and s.robot.options == {}
     assert (s.explore.duration, s.explore.learner, s.explore.uniform_weight, s.explore.grid,
-            s.explore.refit_period) == (60.0, "svm", 0.5, 64, 1.0)
+            s.explore.refit_period) == (60.0, "svm", 0.75, 64, 1.0)
     loc = s.localize
     assert loc.theta == [0.5, 0.6, -1.1] and loc.particles == 1000 and loc.duration == 60.0
     assert (loc.search_lower, loc.search_upper) == ([0.0, 0.0], [1.2, 1.2])

@@ -14,10 +14,14 @@ Keys beyond the core contract, all optional:
   table read by the backend.
 - ``[explore] uniform_weight``: weight of the uniform density mixed with
   the normalized likelihood in the exploration target (the exploration
-  floor), in [0, 1].  Default 0.5 in 2-D and 0.75 in 3-D: objects fill a
-  much smaller fraction of a cube than of a square, and in a prototype a
-  half-and-half mix in 3-D let the likelihood of the objects found first
-  hold the robot while other objects went unvisited.
+  floor), in [0, 1].  Default 0.75 in 2-D and 3-D.  Measured over 60 s
+  stage 1 runs (SVM, seeds 0-9) of paper-2d, l-shape-2d and
+  five-objects-2d: with 0 the robot circles the first objects it finds
+  (five-objects-2d found 2-5 of 5); with 0.5 two of ten five-objects-2d
+  runs missed an object; with 0.75 every run found every object, at an AUC
+  within 0.002 of the 0.5 runs on the paper's scenario.  In 3-D a
+  half-and-half mix let the objects found first hold the robot while others
+  went unvisited.
 - ``[explore] refit_period`` (s, default 1.0): time between model refits.
 - ``[explore] grid``: model grid cells per axis (default 64 in 2-D, 24 in
   3-D, which keeps a 3-D grid at ~14k cells) and a free-form
@@ -79,7 +83,7 @@ from ergoloc.world.shapes import (
     Torus,
 )
 
-DEFAULT_UNIFORM_WEIGHT = {2: 0.5, 3: 0.75}
+DEFAULT_UNIFORM_WEIGHT = {2: 0.75, 3: 0.75}
 """Default exploration floor ``[explore] uniform_weight`` by dimension."""
 
 DEFAULT_GRID = {2: 64, 3: 24}
