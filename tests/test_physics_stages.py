@@ -1,6 +1,7 @@
 """End to end: both stages of the Sphero scenario on the MuJoCo robot, a few seconds each."""
 
 import tomllib
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -44,3 +45,20 @@ def test_explore_and_localize_run_on_the_mujoco_robot():
     assert np.all(loc.estimates[:, :2] >= lo[:2] - 1e-9)
     assert np.all(loc.estimates[:, :2] <= hi[:2] + 1e-9)
     assert np.isfinite(loc.metrics["translation_error"])
+
+
+def test_run_directory_holds_the_rendered_simulation(tmp_path):
+    from PIL import Image
+
+    from ergoloc.experiments.explore import write_explore
+
+    result = explore(_scenario(), seed=1, duration=2.0)
+    assert result.physics is not None and len(result.physics["qpos"]) == 40
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # the renderer's "no backend" warning
+        out = write_explore(result, tmp_path / "run")
+    gif = out / "physics.gif"
+    if not gif.exists():
+        pytest.skip("no headless OpenGL backend (EGL/OSMesa) on this machine")
+    with Image.open(gif) as im:
+        assert im.n_frames == 40

@@ -39,7 +39,13 @@ import numpy as np
 from ergoloc.baselines import prediction_entropy
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.metrics import model_scores, objects_found
-from ergoloc.experiments.robots import contact_margin, ground_truth, make_robot
+from ergoloc.experiments.robots import (
+    contact_margin,
+    ground_truth,
+    make_robot,
+    physics_record,
+    write_physics_animation,
+)
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import control_steps, integer_seed, trial_streams
@@ -80,6 +86,8 @@ class ExploreResult:
         Distance outside an object at which the sensor fires (0 for the
         ``overlap`` sensor, the body radius for collision sensing); the truth
         of the scores is the objects grown by it.
+    physics : dict or None
+        The physics record of a MuJoCo run (for its animation).
     metrics : dict
     """
 
@@ -95,6 +103,7 @@ class ExploreResult:
     model: GridModel
     frames: list = field(default_factory=list)
     contact_margin: float = 0.0
+    physics: dict | None = None
     metrics: dict = field(default_factory=dict)
 
 
@@ -209,6 +218,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         positions = np.concatenate(sample_pos) if sample_pos else np.zeros((0, dim))
         true_contact, objects = ground_truth(robot, scenario, "explore", positions)
         margin = contact_margin(robot)
+        physics = physics_record(robot)
     finally:
         robot.close()
     if not fitted:
@@ -224,7 +234,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
             estimator, lower, upper, grid_shape, scenario=scenario.name, learner=learner,
             metadata={"seed": int(seed), "controller": controller, "duration": duration,
                       "uniform_weight": cfg.uniform_weight}),
-        frames=_thin(frames), contact_margin=margin)
+        frames=_thin(frames), contact_margin=margin, physics=physics)
     result.metrics = _explore_metrics(result, objects, wall, duration)
     return result
 
@@ -286,7 +296,8 @@ def write_explore(result: ExploreResult, out, *, figures: bool = True) -> Path:
 
     Contents: ``model.npz``, ``trajectory.csv`` (``t``, position, ``y_meas``),
     ``metrics.json`` and, with ``figures``, ``likelihood.png`` (2-D, paper
-    Fig. 3) or ``likelihood_slices.png`` (3-D, Fig. 4) and ``explore.gif``.
+    Fig. 3) or ``likelihood_slices.png`` (3-D, Fig. 4), ``explore.gif`` and,
+    for a physics run, ``physics.gif`` (the rendered simulation).
     The directory appears only when everything has been written.
     """
     sc = result.scenario
@@ -321,3 +332,4 @@ def _explore_figures(result: ExploreResult, tmp: Path) -> None:
         animate_model_building(tmp / "explore.gif", result.frames, sc.domain.lower,
                                sc.domain.upper, outlines, result.sample_positions,
                                result.sample_t)
+    write_physics_animation(result.physics, tmp / "physics.gif")

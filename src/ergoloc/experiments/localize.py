@@ -31,7 +31,7 @@ import numpy as np
 from ergoloc.baselines import mutual_information
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.metrics import pose_errors, time_to_converge
-from ergoloc.experiments.robots import make_robot
+from ergoloc.experiments.robots import make_robot, physics_record, write_physics_animation
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import control_steps, trial_streams
@@ -75,6 +75,8 @@ class LocalizeResult:
         Every sensor sample, shapes (k,), (k, 2), (k,).
     frames : list of dict
         ``t``, ``eid`` grid and ``particles`` (drawn belief) for figures.
+    physics : dict or None
+        The physics record of a MuJoCo run (for its animation).
     metrics : dict
     """
 
@@ -90,6 +92,7 @@ class LocalizeResult:
     sample_positions: np.ndarray
     readings: np.ndarray
     frames: list = field(default_factory=list)
+    physics: dict | None = None
     metrics: dict = field(default_factory=dict)
 
     @property
@@ -194,6 +197,7 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
                                "particles": _belief_draw(pf, BELIEF_DRAWN, draw_rng)})
             if progress is not None:
                 progress(i + 1, steps)
+        physics = physics_record(robot)
     finally:
         robot.close()
     wall = time.perf_counter() - wall_start
@@ -206,7 +210,7 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
         sample_t=np.concatenate(sample_t) if sample_t else np.zeros(0),
         sample_positions=np.concatenate(sample_pos) if sample_pos else np.zeros((0, 2)),
         readings=(np.concatenate(readings) if readings else np.zeros(0)).astype(int),
-        frames=frames)
+        frames=frames, physics=physics)
     result.metrics = _localize_metrics(result, pf, n_particles, wall, duration)
     return result
 
@@ -273,7 +277,8 @@ def write_localize(result: LocalizeResult, out, *, figures: bool = True) -> Path
     Contents: ``metrics.json``, ``estimates.csv`` (``t``, estimate, errors,
     ESS), ``trajectory.csv`` (``t``, position, ``y_meas`` per sensor
     sample) and, with ``figures``, ``localization.png`` (snapshots like the
-    paper's Fig. 5), ``errors.png`` and ``localize.gif``.
+    paper's Fig. 5), ``errors.png``, ``localize.gif`` and, for a physics run,
+    ``physics.gif``.
     """
     trans, rot = result.errors
     with run_directory(out) as tmp:
@@ -304,3 +309,4 @@ def _localize_figures(result: LocalizeResult, tmp: Path) -> None:
     animate_localization(tmp / "localize.gif", _figure_frames(result, result.frames),
                          loc.search_lower, loc.search_upper, true_outlines, result.positions,
                          result.t)
+    write_physics_animation(result.physics, tmp / "physics.gif")

@@ -85,6 +85,42 @@ def contact_margin(robot) -> float:
     return float(body.radius) / float(robot.length_scale)
 
 
+#: Most frames of the physics animation of a run.
+PHYSICS_FRAMES = 150
+
+
+def physics_record(robot) -> dict | None:
+    """What the physics animation of a run needs, or None for a robot without physics.
+
+    Returns
+    -------
+    dict or None
+        ``scene`` (the MuJoCo scene), ``qpos`` (k, nq) and ``readings`` (k,)
+        per sensor sample.
+    """
+    scene = getattr(robot, "scene", None)
+    recorded = getattr(robot, "recorded", None)
+    if scene is None or not callable(recorded):
+        return None
+    log = recorded()
+    return {"scene": scene, "qpos": log["qpos"], "readings": log["reading"]}
+
+
+def write_physics_animation(record: dict | None, path) -> None:
+    """Render the physics animation of a run headless (``MUJOCO_GL=egl`` or osmesa).
+
+    Nothing is written for a run without physics; when no OpenGL backend
+    works the renderer warns in one line and writes nothing.
+    """
+    if record is None or len(record["qpos"]) == 0:
+        return
+    from ergoloc.world.physics.render import render_animation
+
+    stride = max(1, -(-len(record["qpos"]) // PHYSICS_FRAMES))
+    render_animation(record["scene"], record["qpos"], path, readings=record["readings"],
+                     stride=stride)
+
+
 def ground_truth(robot, scenario: Scenario, stage: str, positions: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
     """Noise-free contact and object index of every sensor sample of a run.
