@@ -54,6 +54,7 @@ def test_run_directory_holds_the_rendered_simulation(tmp_path):
 
     result = explore(_scenario(), seed=1, duration=2.0)
     assert result.physics is not None and len(result.physics["qpos"]) == 40
+    assert result.metrics["min_clearance"] > -0.005  # MuJoCo soft contact: under 5 mm
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # the renderer's "no backend" warning
         out = write_explore(result, tmp_path / "run")

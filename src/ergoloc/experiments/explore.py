@@ -218,7 +218,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         positions = np.concatenate(sample_pos) if sample_pos else np.zeros((0, dim))
         true_contact, objects = ground_truth(robot, scenario, "explore", positions)
         margin = contact_margin(robot)
-        physics = physics_record(robot)
+        physics = physics_record(robot, scenario.environment())
     finally:
         robot.close()
     if not fitted:
@@ -286,6 +286,8 @@ def _explore_metrics(result: ExploreResult, objects: np.ndarray, wall: float,
         "samples": int(result.readings.size),
         "uniform_weight": result.scenario.explore.uniform_weight,
         "contact_margin": result.contact_margin,
+        **({} if result.physics is None else
+           {"min_clearance": result.physics["min_clearance"]}),
         "sim_time_s": float(duration),
         "wall_time_s": float(wall),
     }

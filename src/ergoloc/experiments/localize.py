@@ -197,7 +197,7 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
                                "particles": _belief_draw(pf, BELIEF_DRAWN, draw_rng)})
             if progress is not None:
                 progress(i + 1, steps)
-        physics = physics_record(robot)
+        physics = physics_record(robot, scenario.moved_environment())
     finally:
         robot.close()
     wall = time.perf_counter() - wall_start
@@ -253,6 +253,8 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
         "resamples": diag["resamples"],
         "collapse_recoveries": diag["collapse_recoveries"],
         "final_ess": float(pf.ess),
+        **({} if result.physics is None else
+           {"min_clearance": result.physics["min_clearance"]}),
         "sim_time_s": float(duration),
         "wall_time_s": float(wall),
     }

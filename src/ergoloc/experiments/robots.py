@@ -89,21 +89,35 @@ def contact_margin(robot) -> float:
 PHYSICS_FRAMES = 150
 
 
-def physics_record(robot) -> dict | None:
-    """What the physics animation of a run needs, or None for a robot without physics.
+def physics_record(robot, environment) -> dict | None:
+    """What a physics run leaves for its animation and its penetration check.
+
+    Parameters
+    ----------
+    robot : Robot
+        After the run.
+    environment : Environment or MovedEnvironment
+        The objects of the stage.
 
     Returns
     -------
     dict or None
-        ``scene`` (the MuJoCo scene), ``qpos`` (k, nq) and ``readings`` (k,)
-        per sensor sample.
+        None for a robot without physics; else ``scene`` (the MuJoCo scene),
+        ``qpos`` (k, nq) and ``readings`` (k,) per sensor sample, and
+        ``min_clearance``: the smallest distance between the robot's true
+        surface and an object over the samples (negative: penetration), in
+        domain units.
     """
     scene = getattr(robot, "scene", None)
     recorded = getattr(robot, "recorded", None)
     if scene is None or not callable(recorded):
         return None
     log = recorded()
-    return {"scene": scene, "qpos": log["qpos"], "readings": log["reading"]}
+    true = log["true_position"]
+    clearance = (float(np.min(environment.signed_distance(true))) - contact_margin(robot)
+                 if len(true) else None)
+    return {"scene": scene, "qpos": log["qpos"], "readings": log["reading"],
+            "min_clearance": clearance}
 
 
 def write_physics_animation(record: dict | None, path) -> None:
