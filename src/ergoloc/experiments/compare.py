@@ -22,6 +22,7 @@ Recommended import::
 
 from __future__ import annotations
 
+import csv
 import itertools
 from collections.abc import Callable
 from pathlib import Path
@@ -259,8 +260,6 @@ def write_compare(result: dict, out, scenario_path, *, figures: bool = True) -> 
     with run_directory(out) as tmp:
         write_json(tmp / "summary.json", summary)
         (tmp / "summary.md").write_text(summary_markdown(summary))
-        import csv
-
         with open(tmp / "trials.csv", "w", newline="") as fh:
             writer = csv.writer(fh)
             writer.writerow(TRIAL_COLUMNS)
