@@ -185,6 +185,9 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
     fitted = False
     next_refit = cfg.refit_period
 
+    def entropy_score(points: np.ndarray) -> np.ndarray:
+        return prediction_entropy(estimator.contact_likelihood(points))
+
     def refit() -> None:
         nonlocal fitted
         if not online:
@@ -192,12 +195,11 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         fitted = True
         likelihood = estimator.contact_likelihood(grid_pts).reshape(grid_shape)
         frames.append((obs.t, likelihood))
-        ctrl.inform(density=exploration_target(likelihood, cfg.uniform_weight),
-                    score=lambda pts: prediction_entropy(estimator.contact_likelihood(pts)))
+        ctrl.inform(density=exploration_target(likelihood, cfg.uniform_weight))
 
     if ctrl.wants_score:
         estimator.fit(np.zeros((0, dim)), np.zeros(0, dtype=int))
-        ctrl.inform(score=lambda pts: prediction_entropy(estimator.contact_likelihood(pts)))
+        ctrl.inform(score=entropy_score)
     try:
         for i in range(steps):
             obs = robot.step(ctrl.control(obs.state), dt)
@@ -213,7 +215,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
                 next_refit += cfg.refit_period
             if progress is not None:
                 progress(i + 1, steps)
-        if sample_pos:
+        if sample_pos and (not frames or frames[-1][0] < obs.t):
             refit()
         positions = np.concatenate(sample_pos) if sample_pos else np.zeros((0, dim))
         true_contact, objects = ground_truth(robot, scenario, "explore", positions)
