@@ -244,3 +244,12 @@ def test_query_shape_errors():
         model.contact_likelihood(np.zeros((3, 3)))
     with pytest.raises(ValueError, match="^X:"):
         model.contact_likelihood_gradient([[np.inf, 0.0]])
+
+
+def test_saved_model_is_an_ordinary_readable_file(tmp_path):
+    import stat
+
+    values = np.zeros((4, 4))
+    model = GridModel(values, np.zeros((4, 4, 2)), [0, 0], [1, 1])
+    path = model.save(tmp_path / "model.npz")
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644

@@ -223,6 +223,7 @@ class GridModel:
                 np.savez(handle, values=self._values, gradient=self._gradient,
                          lower=self._lower, upper=self._upper,
                          outside_value=np.array(self._outside_value), header=np.array(header))
+            os.chmod(tmp, 0o644)  # an ordinary data file, not mkstemp's private 0600
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
