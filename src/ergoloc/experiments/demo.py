@@ -14,15 +14,12 @@ Recommended import::
 
 from __future__ import annotations
 
-import os
-import secrets
-import shutil
 from collections.abc import Callable
 from pathlib import Path
 
 from ergoloc.experiments.explore import explore, write_explore
 from ergoloc.experiments.localize import localize, write_localize
-from ergoloc.experiments.rundir import write_json
+from ergoloc.experiments.rundir import run_directory, write_json
 from ergoloc.experiments.scenario import load_scenario
 
 #: The scenario of the demo, relative to the project root.
@@ -80,18 +77,10 @@ def run_demo(out="runs/demo", *, scenario_path=DEMO_SCENARIO, seed: int = 0,
 
     stage1 = explore(scenario, seed=seed, progress=stage_progress("explore"))
     stage2 = localize(scenario, stage1.model, seed=seed, progress=stage_progress("localize"))
-    tmp = target.parent / f".{target.name}.{secrets.token_hex(6)}.tmp"
-    tmp.mkdir()
-    try:
+    summary = {"scenario": scenario.name, "seed": int(seed), "explore": stage1.metrics,
+               "localize": stage2.metrics}
+    with run_directory(target, replaceable=_is_demo_directory) as tmp:
         write_explore(stage1, tmp / "explore")
         write_localize(stage2, tmp / "localize")
-        summary = {"scenario": scenario.name, "seed": int(seed), "explore": stage1.metrics,
-                   "localize": stage2.metrics}
         write_json(tmp / "summary.json", summary)
-        if target.exists():
-            shutil.rmtree(target)
-        os.replace(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return summary

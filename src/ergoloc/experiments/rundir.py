@@ -23,23 +23,31 @@ import json
 import os
 import secrets
 import shutil
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
 
 
-def check_target(out) -> Path:
+def check_target(out, replaceable: Callable[[Path], bool] | None = None) -> Path:
     """Validate a run directory target: parent exists, target absent or an empty directory.
+
+    Parameters
+    ----------
+    out : path-like
+    replaceable : callable, optional
+        ``replaceable(target) -> bool``: an existing target for which it is
+        true may be replaced too (e.g. a previous output of the same command).
 
     Raises
     ------
     ValueError
-        If the target exists as a file or a non-empty directory, or its parent
-        directory does not exist.
+        If the target exists as a file or a non-empty, non-replaceable
+        directory, or its parent directory does not exist.
     """
     target = Path(out)
-    if target.exists() and not (target.is_dir() and not any(target.iterdir())):
+    empty_dir = target.is_dir() and not any(target.iterdir())
+    if target.exists() and not (empty_dir or (replaceable is not None and replaceable(target))):
         raise ValueError(f"out: {str(target)!r} already exists and is not an empty directory")
     if not target.parent.is_dir():
         raise ValueError(f"out: parent directory {str(target.parent)!r} does not exist")
@@ -47,19 +55,21 @@ def check_target(out) -> Path:
 
 
 @contextlib.contextmanager
-def run_directory(out) -> Iterator[Path]:
+def run_directory(out, replaceable: Callable[[Path], bool] | None = None) -> Iterator[Path]:
     """Yield a temporary directory that becomes ``out`` when the block succeeds.
 
     On an exception the temporary directory is removed and the exception
-    propagates; ``out`` is left as it was.
+    propagates; ``out`` is left as it was.  ``replaceable`` is as in
+    :func:`check_target`; a replaceable target is removed only once the new
+    directory is complete.
     """
-    target = check_target(out)
+    target = check_target(out, replaceable)
     tmp = target.parent / f".{target.name}.{secrets.token_hex(6)}.tmp"
     tmp.mkdir()
     try:
         yield tmp
         if target.exists():
-            target.rmdir()
+            shutil.rmtree(target)
         os.replace(tmp, target)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
