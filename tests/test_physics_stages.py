@@ -26,8 +26,15 @@ def test_explore_and_localize_run_on_the_mujoco_robot():
     sc = _scenario()
     result = explore(sc, seed=0, duration=4.0)
     m = result.metrics
-    assert m["samples"] == round(4.0 * sc.sensor.rate_hz)
-    np.testing.assert_allclose(np.diff(result.sample_t), 1.0 / sc.sensor.rate_hz, atol=1e-9)
+    # Samples lie on the sensor clock; the travel gate drops free readings taken
+    # less than min_travel from the previous reported one.
+    ticks = result.sample_t * sc.sensor.rate_hz
+    np.testing.assert_allclose(ticks, np.round(ticks), atol=1e-6)
+    assert 0 < m["samples"] < round(4.0 * sc.sensor.rate_hz)
+    free = np.flatnonzero(result.readings == 0)[1:]
+    step = np.linalg.norm(result.sample_positions[free] - result.sample_positions[free - 1], axis=1)
+    assert np.all(step >= sc.sensor.min_travel - 1e-12)
+    assert result.true_contact.shape == result.readings.shape
     assert result.contact_margin == pytest.approx(R)
     assert set(np.unique(result.readings)) <= {0, 1}
     assert result.model.shape == (sc.explore.grid, sc.explore.grid)
@@ -40,7 +47,7 @@ def test_explore_and_localize_run_on_the_mujoco_robot():
 
     loc = localize(sc, result.model, seed=0, duration=2.0, particles=200)
     assert loc.estimates.shape == (round(2.0 / sc.robot.dt), 3)
-    assert loc.readings.size == round(2.0 * sc.sensor.rate_hz)
+    assert 0 < loc.readings.size <= round(2.0 * sc.sensor.rate_hz)
     lo, hi = np.asarray(sc.localize.prior_lower), np.asarray(sc.localize.prior_upper)
     assert np.all(loc.estimates[:, :2] >= lo[:2] - 1e-9)
     assert np.all(loc.estimates[:, :2] <= hi[:2] + 1e-9)

@@ -177,6 +177,8 @@ BAD_2D = [
     ([("false_positive = 0.0", "false_positive = 0.6"),
       ("false_negative = 0.0", "false_negative = 0.5")], "sensor.false_negative", "must be < 1"),
     ([('mode = "overlap"', 'mode = "collision"')], "sensor.mode", "physics or hardware backend"),
+    ([("false_negative = 0.0", "false_negative = 0.0\nmin_travel = -0.1")], "sensor.min_travel",
+     "must be >= 0, got -0.1"),
     ([("duration = 60.0", "duration = -1.0", 1)], "explore.duration", "must be > 0, got -1.0"),
     ([('learner = "svm"', 'learner = "forest"')], "explore.learner", "must be one of"),
     ([('learner = "svm"', 'learner = "svm"\nuniform_weight = 1.5')], "explore.uniform_weight",

@@ -9,6 +9,10 @@
   rolling sphere with IMU collision detection and an overhead tracker
   (optional extra ``physics``); ``[robot.options]`` is passed to it.
 
+With ``[sensor] min_travel > 0`` either is wrapped in
+:class:`~ergoloc.world.travel_gate.TravelGatedRobot`, which passes on free
+readings per distance travelled instead of per unit of time.
+
 In stage 1 the robot works in the model frame P among the objects as given;
 in stage 2 in the search space W among the objects moved by the true
 ``localize.theta``.
@@ -23,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.experiments.scenario import Scenario
+from ergoloc.world.travel_gate import TravelGatedRobot
 
 
 def _stage_world(scenario: Scenario, stage: str):
@@ -51,6 +56,13 @@ def make_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generator,
     robot_rng : numpy.random.Generator
         Noise stream of the physics backend (tracker, IMU).
     """
+    robot = _backend_robot(scenario, stage, sensor_rng, robot_rng)
+    min_travel = scenario.sensor.min_travel
+    return TravelGatedRobot(robot, min_travel) if min_travel > 0 else robot
+
+
+def _backend_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generator,
+                   robot_rng: np.random.Generator):
     backend = scenario.robot.backend
     if backend == "kinematic":
         return scenario.kinematic_robot(stage, rng=sensor_rng)
@@ -137,7 +149,7 @@ def write_physics_animation(record: dict | None, path) -> None:
 
 def ground_truth(robot, scenario: Scenario, stage: str, positions: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
-    """Noise-free contact and object index of every sensor sample of a run.
+    """Noise-free contact and object index of every reported sensor sample of a run.
 
     Parameters
     ----------
@@ -161,6 +173,8 @@ def ground_truth(robot, scenario: Scenario, stage: str, positions: np.ndarray
     if callable(recorded):
         log = recorded()
         obj = np.asarray(log["contact_object"], dtype=int)
+        if "reported" in log:
+            obj = obj[log["reported"]]
         obj = np.where(obj >= 0, obj, -1)
         return obj >= 0, obj
     environment = _stage_world(scenario, stage)[0]

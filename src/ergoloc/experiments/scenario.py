@@ -32,6 +32,10 @@ Keys beyond the core contract, all optional:
   problem's premise that W contains the whole environment, used as prior
   knowledge (poses that move the learned environment out of W have zero
   prior probability).
+- ``[sensor] min_travel`` (domain units, default 0 = off): report a free
+  reading only after the sensing point has moved this far from the last
+  reported reading (:mod:`ergoloc.world.travel_gate`); every contact
+  reading is reported.
 - ``description`` (default ``""``) and ``angle`` of ellipses and
   rectangles (default 0).
 
@@ -281,12 +285,13 @@ class RobotConfig(_Table):
 
 
 class SensorConfig(_Table):
-    """``[sensor]``: contact mode, sample rate and noise rates."""
+    """``[sensor]``: contact mode, sample rate, noise rates and travel gate."""
 
     mode: Literal["overlap", "collision"]
     rate_hz: float
     false_positive: float
     false_negative: float
+    min_travel: float = Field(default=0.0, ge=0, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _buildable(self):

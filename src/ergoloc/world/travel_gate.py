@@ -1,0 +1,121 @@
+"""Free readings reported per distance travelled, not per unit of time.
+
+The Bayes updates of the paper (the measurement model of Sec. V-A and the
+pose update of Eq. 9) treat every reading as an independent draw of
+``p(y | s)``.  A sensor sampled on a clock breaks that assumption whenever
+the robot stands still: pressed against an object, stalled, or waiting for
+its drive, it reads "no collision" again and again at the same point.  A
+collision sensor (an IMU impact detector) only fires at the impact, so the
+long pushes that follow it fill the collision boundary with free readings:
+stage 1 learns that a boundary is mostly free (a contrast of a few times
+over free space instead of tens), and stage 2 weighs a pose by how long
+the robot happened to push somewhere.
+
+:class:`TravelGatedRobot` wraps any :class:`ergoloc.world.robot.Robot` and
+keeps a free reading (``y = 0``) only when the sensing point has moved at
+least ``min_travel`` (domain units) from the last kept reading.  Every
+contact reading (``y = 1``) is kept and becomes the new reference point.
+The readings then sample space along the path rather than time, which is
+what the model ``p(y = 1 | s)`` is a function of.  Positions, states and
+the controller's view are untouched; only the sensor samples are thinned.
+
+Measured on ``scenarios/sphero-experiment.toml`` (MuJoCo Sphero, seeds
+0-4): with ``min_travel = 0.02`` (2 cm, about a quarter of the robot's
+diameter) stage-1 AUC rose from 0.89-0.94 to 0.95-0.98 and stage-2
+localization from 0 to 4 of 5 runs within 0.05 / 0.1 rad (7 of 10 over
+seeds 0-9); 1 cm gave 2 of 5 and 3 cm 1 of 5.
+
+Recommended import::
+
+    from ergoloc.world.travel_gate import TravelGatedRobot
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ergoloc.world.robot import Observation
+
+
+class TravelGatedRobot:
+    """A robot whose free readings are thinned to one per ``min_travel`` of path.
+
+    Parameters
+    ----------
+    robot : Robot
+        Any backend (kinematic, MuJoCo, hardware); other attributes are
+        reached through the wrapper.
+    min_travel : float
+        Distance (domain units, > 0) the sensing point must move from the
+        last kept reading before a free reading is kept again.
+
+    Notes
+    -----
+    If the wrapped robot keeps a per-sample log (``recorded()``), the
+    wrapper's ``recorded()`` adds ``reported`` (bool, one per logged
+    sample): whether the sample was passed on.
+    """
+
+    def __init__(self, robot, min_travel: float):
+        value = float(min_travel)
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"min_travel: must be a finite number > 0, got {min_travel!r}")
+        self.robot = robot
+        self.min_travel = value
+        self._anchor: np.ndarray | None = None
+        self._reported: list[np.ndarray] = []
+
+    def reset(self, seed: int | None = None) -> Observation:
+        """Reset the wrapped robot; the start position is the first reference point."""
+        obs = self.robot.reset(seed)
+        self._anchor = np.asarray(obs.position, dtype=float).copy()
+        self._reported = []
+        return obs
+
+    def step(self, u, duration: float) -> Observation:
+        """Step the wrapped robot and pass on the samples the gate keeps."""
+        if self._anchor is None:
+            raise ValueError("reset: call reset() before step()")
+        obs = self.robot.step(u, duration)
+        keep = self._gate(np.asarray(obs.sample_positions, dtype=float),
+                          np.asarray(obs.sample_readings))
+        self._reported.append(keep)
+        return dataclasses.replace(obs, sample_t=obs.sample_t[keep],
+                                   sample_positions=obs.sample_positions[keep],
+                                   sample_readings=obs.sample_readings[keep])
+
+    def _gate(self, positions: np.ndarray, readings: np.ndarray) -> np.ndarray:
+        """Mask of kept samples, shape (k,); moves the reference point along."""
+        keep = np.zeros(readings.shape[0], dtype=bool)
+        for i in range(readings.shape[0]):
+            if readings[i] or np.linalg.norm(positions[i] - self._anchor) >= self.min_travel:
+                keep[i] = True
+                self._anchor = positions[i].copy()
+        return keep
+
+    def close(self) -> None:
+        """Close the wrapped robot."""
+        self.robot.close()
+
+    def __getattr__(self, name: str):
+        if name == "robot":
+            raise AttributeError(name)
+        inner = getattr(self.robot, name)
+        if name != "recorded":
+            return inner
+
+        def recorded() -> dict[str, np.ndarray]:
+            log = dict(inner())
+            reported = (np.concatenate(self._reported) if self._reported
+                        else np.zeros(0, dtype=bool))
+            n = len(log["t"])
+            if reported.size != n:
+                raise ValueError(f"recorded: {n} logged samples but {reported.size} gated; "
+                                 "the wrapped robot must log one row per sensor sample")
+            log["reported"] = reported
+            return log
+
+        return recorded
