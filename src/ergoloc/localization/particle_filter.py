@@ -45,6 +45,15 @@ Steps of :meth:`ParticleFilter.update`:
    in ``mh_budget`` (particle, history entry) likelihood evaluations, but at
    least one (unless ``mh_steps = 0``).
 
+6. **Global moves** when the number of contact readings reaches 8, 16,
+   32, ... (doubling): ``global_sweeps`` independence Metropolis-Hastings
+   sweeps over all particles with proposals from the contact likelihood
+   scored on a grid over the whole prior box
+   (:class:`~ergoloc.localization.pose_grid.PoseGridProposal`), acceptance
+   ``min(1, [pi_n(theta') q(theta)] / [pi_n(theta) q(theta')])``.  They let
+   particles settled on a wrong mode (a layout turned onto itself, say)
+   jump to a better one far away that no local move reaches.
+
 Every Metropolis-Hastings move here uses delayed acceptance (Christen &
 Fox, 2005): a proposal is first screened with the likelihood of the contact
 readings only (``L_n = L_contact + L_free``; contacts are sparse, so this is
@@ -81,6 +90,7 @@ import numpy as np
 from ergoloc.localization.estimate import weighted_estimate
 from ergoloc.localization.history import MeasurementHistory
 from ergoloc.localization.likelihood import ContactLikelihood, as_readings
+from ergoloc.localization.pose_grid import PoseGridProposal
 from ergoloc.localization.prior import BoxPrior, ContainedPrior, environment_support
 from ergoloc.localization.proposals import ContactProposal
 from ergoloc.localization.resampling import (
@@ -92,6 +102,24 @@ from ergoloc.world.transform import wrap_angle
 
 _SCALE_RANGE = (0.05, 3.0)
 _TARGET_ACCEPTANCE = (0.15, 0.45)
+#: Contact count of the first global move; the next ones double it.
+_FIRST_GLOBAL = 8
+#: Translation cells of the global grid per model cell, and their bounds per axis.
+_GLOBAL_CELL_FACTOR = 2.0
+_GLOBAL_CELLS = (4, 48)
+#: Angle cells of the global grid over the whole circle.
+_GLOBAL_ANGLES = 64
+
+
+def _global_grid(prior: BoxPrior, model) -> tuple[int, int, int]:
+    """Default cells ``(n_x, n_y, n_phi)`` of the global proposal grid."""
+    shape = np.shape(model.values)[::-1]
+    cell = _GLOBAL_CELL_FACTOR * float(np.max(
+        (np.asarray(model.upper) - np.asarray(model.lower)) / np.asarray(shape)))
+    n_xy = [int(np.clip(np.ceil((prior.upper[d] - prior.lower[d]) / cell), *_GLOBAL_CELLS))
+            for d in range(2)]
+    n_phi = max(1, int(np.ceil(_GLOBAL_ANGLES * prior.angle_width / (2.0 * np.pi) - 1e-9)))
+    return n_xy[0], n_xy[1], n_phi
 
 
 def _make_prior(model, prior_lower, prior_upper, search_box, support_level: float) -> BoxPrior:
@@ -146,6 +174,19 @@ class ParticleFilter:
         Most (particle, history entry) likelihood evaluations spent on
         random-walk sweeps per resample (>= 1); at least one sweep is made
         when ``mh_steps >= 1``.
+    search_box : tuple of array_like, optional
+        ``(lower, upper)`` of W: restrict the prior to poses that keep the
+        model's environment inside it (needs the model's ``values``).
+    support_level : float
+        In (0, 1]: cells with ``p`` above the background by this share of the
+        model's contrast make the environment that must stay in W
+        (:func:`~ergoloc.localization.prior.environment_support`).
+    global_sweeps : int
+        Independence sweeps per global move (>= 0; 0 disables them).  Global
+        moves need the model's ``values`` grid (for the default grid).
+    global_grid : tuple of int, optional
+        Cells ``(n_x, n_y, n_phi)`` of the global proposal; default two model
+        cells per translation cell (4 to 48 per axis) and 64 angles per turn.
     """
 
     def __init__(self, likelihood: ContactLikelihood, prior_lower, prior_upper,
@@ -153,7 +194,8 @@ class ParticleFilter:
                  resample_threshold: float = 0.5, proposal_fraction: float = 0.3,
                  mh_steps: int = 3, jitter_scale: float = 0.5, jitter_floor=None,
                  history_cell: float | None = None, mh_budget: int = 3_000_000,
-                 search_box=None, support_level: float = 0.5):
+                 search_box=None, support_level: float = 0.5, global_sweeps: int = 3,
+                 global_grid=None):
         if not isinstance(likelihood, ContactLikelihood):
             raise ValueError("likelihood: must be a ContactLikelihood")
         if not isinstance(rng, np.random.Generator):
@@ -172,6 +214,8 @@ class ParticleFilter:
             raise ValueError(f"mh_budget: must be >= 1, got {mh_budget}")
         if not 0.0 < support_level <= 1.0:
             raise ValueError(f"support_level: must be in (0, 1], got {support_level}")
+        if int(global_sweeps) < 0:
+            raise ValueError(f"global_sweeps: must be >= 0, got {global_sweeps}")
         self.likelihood = likelihood
         self.prior = _make_prior(likelihood.model, prior_lower, prior_upper, search_box,
                                  support_level)
@@ -193,6 +237,14 @@ class ParticleFilter:
         self._history = MeasurementHistory(history_cell)
         self._proposal = (ContactProposal(model, self.prior)
                           if getattr(model, "values", None) is not None else None)
+        self.global_sweeps = int(global_sweeps)
+        self._global = None
+        if self.global_sweeps and (global_grid is not None
+                                   or getattr(model, "values", None) is not None):
+            grid = _global_grid(self.prior, model) if global_grid is None else global_grid
+            self._global = PoseGridProposal(self.prior, grid)
+        self._n_contacts = 0
+        self._next_global = _FIRST_GLOBAL
         self._particles = self.prior.sample(self.n_particles, rng)
         self._log_w = np.zeros(self.n_particles)
         self._ll_contact = np.zeros(self.n_particles)
@@ -201,7 +253,8 @@ class ParticleFilter:
         self._rw_scale = float(jitter_scale)
         self._counts = dict(updates=0, resamples=0, collapse_recoveries=0, rw_proposed=0,
                             rw_accepted=0, contact_proposed=0, contact_accepted=0,
-                            recovery_proposed=0, recovery_accepted=0)
+                            recovery_proposed=0, recovery_accepted=0, global_moves=0,
+                            global_proposed=0, global_accepted=0)
         self._last_rw_acceptance = float("nan")
 
     # ------------------------------------------------------------------ state
@@ -275,7 +328,8 @@ class ParticleFilter:
             ``mh_proposed`` and ``mh_acceptance`` (random-walk moves, over the
             run), ``mh_last_acceptance``,
             ``rw_scale``, ``contact_proposed``, ``contact_acceptance``,
-            ``recovery_acceptance``, ``n_invalid`` (particles with non-finite
+            ``recovery_acceptance``, ``global_moves``, ``global_acceptance``,
+            ``n_invalid`` (particles with non-finite
             history log-likelihood), ``history_ll_estimate`` (of the mean
             pose), ``history_ll_best`` (best particle) and ``best_particle``.
             A true pose whose ``history_log_likelihood`` is far above
@@ -298,6 +352,8 @@ class ParticleFilter:
             contact_proposed=c["contact_proposed"],
             contact_acceptance=rate(c["contact_accepted"], c["contact_proposed"]),
             recovery_acceptance=rate(c["recovery_accepted"], c["recovery_proposed"]),
+            global_moves=c["global_moves"],
+            global_acceptance=rate(c["global_accepted"], c["global_proposed"]),
             n_invalid=int(np.sum(~np.isfinite(self._hist_ll))),
             history_ll_estimate=float(self.history_log_likelihood(theta[None])[0]),
             history_ll_best=float(np.max(self._hist_ll)), best_particle=best.tolist(),
@@ -331,17 +387,22 @@ class ParticleFilter:
         self._log_w += inc_contact + inc_free
         if np.any(y):
             self._last_contact = snapped[np.flatnonzero(y)[-1]]
+        self._n_contacts += int(np.sum(y))
         valid_p = np.where(np.isnan(log_p), -np.inf, log_p)
         contradicted = bool(np.any(np.max(valid_p, axis=0) <= self.likelihood.log_floor + 1e-9))
         if contradicted or not np.any(np.isfinite(self._log_w)):
             self._recover()
-            return
-        self._log_w -= np.max(self._log_w)
-        resampled = self._maybe_resample()
-        if np.any(y):
-            self._contact_moves(self._last_contact)
-        if resampled:
-            self._random_walk_moves()
+        else:
+            self._log_w -= np.max(self._log_w)
+            resampled = self._maybe_resample()
+            if np.any(y):
+                self._contact_moves(self._last_contact)
+            if resampled:
+                self._random_walk_moves()
+        if self._global is not None and self._n_contacts >= self._next_global:
+            while self._next_global <= self._n_contacts:
+                self._next_global *= 2
+            self._global_moves()
 
     # -------------------------------------------------------------- internals
     @property
@@ -434,6 +495,23 @@ class ParticleFilter:
                 self._rw_scale = max(self._rw_scale * 0.7, _SCALE_RANGE[0])
             elif rate > _TARGET_ACCEPTANCE[1]:
                 self._rw_scale = min(self._rw_scale * 1.4, _SCALE_RANGE[1])
+
+    def _global_moves(self) -> None:
+        """Independence sweeps with the pose-grid proposal; see the module docstring."""
+        h = self._history
+        contact = h.readings
+        self._global.fit(self.likelihood, h.points[contact], h.counts[contact], self.rng)
+        if not self._global.available:
+            return
+        self._counts["global_moves"] += 1
+        self._maybe_resample()
+        idx = np.arange(self.n_particles)
+        for _ in range(self.global_sweeps):
+            proposal, log_q_new = self._global.sample(self.n_particles, self.rng)
+            log_q_old = self._global.log_density(self._particles)
+            accept = self._metropolis(idx, proposal, log_q_old - log_q_new)
+            self._counts["global_proposed"] += self.n_particles
+            self._counts["global_accepted"] += int(np.sum(accept))
 
     def _mixture_log_density(self, theta: np.ndarray, share: float) -> np.ndarray:
         log_m = np.log1p(-share) + self.prior.log_pdf(theta) if share < 1 else np.full(

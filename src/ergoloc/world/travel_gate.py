@@ -19,11 +19,11 @@ The readings then sample space along the path rather than time, which is
 what the model ``p(y = 1 | s)`` is a function of.  Positions, states and
 the controller's view are untouched; only the sensor samples are thinned.
 
-Measured on ``scenarios/sphero-experiment.toml`` (MuJoCo Sphero, seeds
-0-4): with ``min_travel = 0.02`` (2 cm, about a quarter of the robot's
-diameter) stage-1 AUC rose from 0.89-0.94 to 0.95-0.98 and stage-2
-localization from 0 to 4 of 5 runs within 0.05 / 0.1 rad (7 of 10 over
-seeds 0-9); 1 cm gave 2 of 5 and 3 cm 1 of 5.
+Measured on ``scenarios/sphero-experiment.toml`` (MuJoCo Sphero, kernel
+learner with a 3.5 cm bandwidth, seeds 0-9): with ``min_travel = 0.02``
+(2 cm, about a quarter of the robot's diameter) stage-1 AUC 0.88-0.95 and 6
+of 10 stage-2 runs within 0.05 / 0.1 rad, against 0.88-0.93 and 2 of 10
+without the gate.
 
 Recommended import::
 
