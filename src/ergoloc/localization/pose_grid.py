@@ -79,6 +79,8 @@ class PoseGridProposal:
         self._lower = lo
         self._cell = width / np.asarray(cells, dtype=float)
         self._log_volume = float(np.sum(np.log(self._cell)))
+        self._centres = self.centres()
+        self._inside = prior.contains(self._centres)
         self._log_w = np.full(int(np.prod(cells)), -np.inf)
         self.available = False
 
@@ -119,8 +121,7 @@ class PoseGridProposal:
         if pts.shape[0] > self.max_contacts:
             pick = rng.choice(pts.shape[0], size=self.max_contacts, replace=False)
             pts, c = pts[pick], c[pick]
-        centres = self.centres()
-        inside = self.prior.contains(centres)
+        centres, inside = self._centres, self._inside
         if not np.any(inside):
             return self
         ll = likelihood.log_likelihood(centres[inside], pts, np.ones(pts.shape[0]), c)
