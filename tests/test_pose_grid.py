@@ -28,19 +28,24 @@ def contacts_of(model, theta, n, rng):
     return apply(theta, inside[:n], model.centre)
 
 
-def test_density_is_normalized_and_matches_the_samples(model):
+@pytest.mark.parametrize("angles", [(-np.pi, np.pi), (2.5, 4.0), (-3.5, -2.0), (0.0, 2 * np.pi)],
+                         ids=["full", "across-pi", "unwrapped", "full-from-0"])
+def test_density_is_normalized_and_matches_the_samples(model, angles):
     rng = np.random.default_rng(0)
-    grid = PoseGridProposal(BoxPrior(LOWER, UPPER), (12, 10, 16))
+    prior = BoxPrior([0.0, 0.0, angles[0]], [1.2, 1.0, angles[1]])
+    grid = PoseGridProposal(prior, (12, 10, 16))
     grid.fit(ContactLikelihood(model), contacts_of(model, THETA, 20, rng), np.ones(20), rng)
     assert grid.available
-    # Piecewise constant: the mean over uniform poses times the box volume is 1.
-    u = BoxPrior(LOWER, UPPER).sample(200_000, rng)
-    volume = 1.2 * 1.0 * 2 * np.pi
-    assert np.mean(np.exp(grid.log_density(u))) * volume == pytest.approx(1.0, rel=0.03)
+    # Piecewise constant: the cell masses sum to one.
+    cell = 1.2 / 12 * 1.0 / 10 * prior.angle_width / 16
+    assert np.sum(np.exp(grid.log_density(grid.centres()))) * cell == pytest.approx(1.0)
     theta, log_q = grid.sample(500, rng)
     np.testing.assert_allclose(grid.log_density(theta), log_q)
-    assert np.all(BoxPrior(LOWER, UPPER).contains(theta))
-    assert np.isneginf(grid.log_density(np.array([[1.5, 0.5, 0.0]])))[0]
+    assert np.all(prior.contains(theta))
+    assert np.all((theta[:, 2] >= -np.pi) & (theta[:, 2] < np.pi))
+    outside = np.array([[1.5, 0.5, angles[0] + 0.1], [0.5, 0.5, angles[0] - 0.1]])
+    expected = [True, not prior.full_circle]
+    np.testing.assert_array_equal(np.isneginf(grid.log_density(outside)), expected)
 
 
 def test_proposals_concentrate_near_the_true_pose(model):

@@ -38,7 +38,19 @@ class ScriptedRobot:
         self.closed = True
 
     def recorded(self):
-        return {"t": np.arange(len(self._log)), "reading": np.asarray(self._log)}
+        y = np.asarray(self._log, dtype=int)
+        return {"t": np.arange(len(self._log)), "reading": y,
+                "contact_object": np.where(y == 1, 0, -1)}
+
+
+class FailingRobot(ScriptedRobot):
+    """Logs its samples, then stops with an error before returning them."""
+
+    def step(self, u, duration):
+        if self._i == len(self.chunks) - 1:
+            self._log.extend(np.asarray(self.chunks[self._i][1]).tolist())
+            raise RuntimeError("connection lost")
+        return super().step(u, duration)
 
 
 def test_free_readings_are_kept_per_distance_and_contacts_always():
@@ -62,6 +74,29 @@ def test_free_readings_are_kept_per_distance_and_contacts_always():
     assert robot.scene == "scene"
     robot.close()
     assert robot.robot.closed
+
+
+def test_ground_truth_follows_the_reported_samples():
+    y = np.array([0, 0, 1, 0, 0, 0, 0, 0, 0, 0])
+    moving = (np.c_[np.arange(1, 11) * 0.005, np.zeros(10)], y)
+    robot = TravelGatedRobot(ScriptedRobot([moving]), min_travel=0.019)
+    robot.reset()
+    obs = robot.step(np.zeros(2), 1.0)
+    sc = load_scenario("scenarios/paper-2d.toml")
+    contact, index = ground_truth(robot, sc, "explore", obs.sample_positions)
+    np.testing.assert_array_equal(obs.sample_readings, [1, 0])  # the contact, then x = 0.035
+    np.testing.assert_array_equal(contact, [True, False])
+    np.testing.assert_array_equal(index, [0, -1])
+
+
+def test_samples_logged_by_a_failed_step_are_marked_unreported():
+    chunk = (np.c_[np.arange(1, 5) * 0.03, np.zeros(4)], np.zeros(4, dtype=int))
+    robot = TravelGatedRobot(FailingRobot([chunk, chunk]), min_travel=0.02)
+    robot.reset()
+    robot.step(np.zeros(2), 1.0)
+    with pytest.raises(RuntimeError, match="connection lost"):
+        robot.step(np.zeros(2), 1.0)
+    assert robot.recorded()["reported"].tolist() == [True] * 4 + [False] * 4
 
 
 def test_recorded_is_absent_when_the_robot_keeps_no_log():
@@ -106,4 +141,5 @@ def test_scenario_min_travel_wraps_the_robot_and_keeps_ground_truth_aligned():
     positions = [robot.step(np.array([0.8, 0.6]), 0.05).sample_positions for _ in range(40)]
     positions = np.concatenate(positions)
     contact, index = ground_truth(robot, sc, "explore", positions)
-    assert contact.shape == index.shape == (positions.shape[0],)
+    np.testing.assert_array_equal(index, sc.environment().object_index(positions))
+    assert contact.shape == (positions.shape[0],) and positions.shape[0] < 40

@@ -12,11 +12,12 @@ whose basin is narrow.  This proposal looks at the whole pose box at once:
 
        L_c(theta) = sum_j c_j log P(y = 1 | theta, x_j),
 
-   is evaluated at every cell centre over the contact readings ``x_j``
-   (with multiplicities ``c_j``; a random subset of at most
-   ``max_contacts`` of them when there are more, which flattens the
-   proposal the way a temperature would).  Cells whose centre lies outside
-   the prior's support get no mass.
+   is evaluated at every cell centre over the contact entries ``x_j`` of
+   the history (with their multiplicities ``c_j``; a random subset of at
+   most ``max_contacts`` entries when there are more, which flattens the
+   proposal).  Cells whose centre lies outside the prior's support get no
+   mass; poses in such a cell near the edge of the support are still
+   reached by the filter's other moves.
 2. A pose is drawn by choosing a cell with probability
    ``w_k ∝ exp(L_c(centre_k))`` and then uniformly inside it, so its density
    is piecewise constant,
@@ -29,8 +30,9 @@ whose basin is narrow.  This proposal looks at the whole pose box at once:
    leaves the posterior ``pi`` invariant whatever ``q`` is.
 
 Because ``q`` follows the contact likelihood, the first (contact-only)
-stage of a delayed-acceptance move nearly always passes, and the free
-readings decide.
+stage of a delayed-acceptance move passes often (about half to three
+quarters of moves between two draws of ``q`` with 8 to 64 contacts), and
+the free readings decide.
 
 Recommended import::
 
@@ -57,7 +59,7 @@ class PoseGridProposal:
     shape : tuple of int
         Cells ``(n_x, n_y, n_phi)``, each >= 1.
     max_contacts : int
-        Most contact readings scored (>= 1).
+        Most contact entries of the history scored (>= 1).
 
     Attributes
     ----------
@@ -100,9 +102,9 @@ class PoseGridProposal:
         ----------
         likelihood : ContactLikelihood
         points : array_like, shape (N, 2)
-            Search-space positions of contact readings (N may be 0: no mass).
+            Search-space positions of contact entries (N may be 0: no mass).
         counts : array_like, shape (N,)
-            Multiplicity of each reading.
+            Multiplicity of each entry.
         rng : numpy.random.Generator
             Chooses the subset when ``N > max_contacts``.
 

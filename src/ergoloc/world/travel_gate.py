@@ -1,4 +1,4 @@
-"""Free readings reported per distance travelled, not per unit of time.
+"""Free readings reported by displacement, not per unit of time.
 
 The Bayes updates of the paper (the measurement model of Sec. V-A and the
 pose update of Eq. 9) treat every reading as an independent draw of
@@ -15,12 +15,16 @@ the robot happened to push somewhere.
 keeps a free reading (``y = 0``) only when the sensing point has moved at
 least ``min_travel`` (domain units) from the last kept reading.  Every
 contact reading (``y = 1``) is kept and becomes the new reference point.
-The readings then sample space along the path rather than time, which is
-what the model ``p(y = 1 | s)`` is a function of.  Positions, states and
-the controller's view are untouched; only the sensor samples are thinned.
+The distance is the straight-line displacement from that reference point,
+not the path length, so a robot circling within ``min_travel`` reports no
+free readings.  The readings then sample space rather than time, which is
+what the model ``p(y = 1 | s)`` is a function of.  Positions and states are
+untouched; the sensor samples, and so what a controller observes of them,
+are thinned.
 
 Measured on ``scenarios/sphero-experiment.toml`` (MuJoCo Sphero, kernel
-learner with a 3.5 cm bandwidth, seeds 0-9): with ``min_travel = 0.02``
+learner with a 3.5 cm bandwidth and prior mean 0.02, seeds 0-9): with
+``min_travel = 0.02``
 (2 cm, about a quarter of the robot's diameter) stage-1 AUC 0.88-0.95 and 6
 of 10 stage-2 runs within 0.05 / 0.1 rad, against 0.88-0.93 and 2 of 10
 without the gate.
@@ -41,7 +45,7 @@ from ergoloc.world.robot import Observation
 
 
 class TravelGatedRobot:
-    """A robot whose free readings are thinned to one per ``min_travel`` of path.
+    """A robot whose free readings are kept only ``min_travel`` away from the last kept one.
 
     Parameters
     ----------
@@ -56,7 +60,9 @@ class TravelGatedRobot:
     -----
     If the wrapped robot keeps a per-sample log (``recorded()``), the
     wrapper's ``recorded()`` adds ``reported`` (bool, one per logged
-    sample): whether the sample was passed on.
+    sample): whether the sample was passed on.  Rows logged during a step
+    that raised (a hardware stop) were never passed on and are marked
+    False.
     """
 
     def __init__(self, robot, min_travel: float):
@@ -101,10 +107,10 @@ class TravelGatedRobot:
         self.robot.close()
 
     def __getattr__(self, name: str):
-        if name == "robot":
+        if name == "robot" or name.startswith("__"):
             raise AttributeError(name)
         inner = getattr(self.robot, name)
-        if name != "recorded":
+        if name != "recorded" or not callable(inner):
             return inner
 
         def recorded() -> dict[str, np.ndarray]:
@@ -112,10 +118,10 @@ class TravelGatedRobot:
             reported = (np.concatenate(self._reported) if self._reported
                         else np.zeros(0, dtype=bool))
             n = len(log["t"])
-            if reported.size != n:
+            if reported.size > n:
                 raise ValueError(f"recorded: {n} logged samples but {reported.size} gated; "
                                  "the wrapped robot must log one row per sensor sample")
-            log["reported"] = reported
+            log["reported"] = np.r_[reported, np.zeros(n - reported.size, dtype=bool)]
             return log
 
         return recorded
