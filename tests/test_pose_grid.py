@@ -107,6 +107,10 @@ def test_global_moves_find_a_mode_local_moves_miss(model):
         pf.update(points, readings)
         d = pf.diagnostics()
         assert d["global_moves"] == (1 if sweeps else 0)
+        if sweeps:
+            assert 0 < d["global_acceptance"] < 1
+        else:
+            assert np.isnan(d["global_acceptance"])
         found[sweeps] = d["history_ll_best"]
     # Seeds 0-5 of the filter: within 0.3 nat of the truth with them, 8-26 nats short without.
     assert found[3] > ll_true - 2.0
