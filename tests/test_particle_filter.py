@@ -331,6 +331,9 @@ def test_mh_budget_bounds_the_sweeps(model):
     (dict(jitter_floor=[0.1, 0.1, 0.0]), "jitter_floor"),
     (dict(mh_budget=0), "mh_budget"),
     (dict(history_cell=-0.1), "cell_size"),
+    (dict(global_sweeps=-1), "global_sweeps"),
+    (dict(global_grid=(8, 8)), "global_grid"),
+    (dict(global_grid=(8, 0, 8)), "global_grid"),
 ])
 def test_bad_filter_parameters(model, kwargs, field):
     args = dict(n_particles=10, rng=np.random.default_rng(0)) | kwargs

@@ -216,6 +216,9 @@ class ParticleFilter:
             raise ValueError(f"support_level: must be in (0, 1], got {support_level}")
         if int(global_sweeps) < 0:
             raise ValueError(f"global_sweeps: must be >= 0, got {global_sweeps}")
+        if global_grid is not None and (np.shape(global_grid) != (3,)
+                                        or min(int(n) for n in global_grid) < 1):
+            raise ValueError(f"global_grid: must be 3 cell counts >= 1, got {global_grid!r}")
         self.likelihood = likelihood
         self.prior = _make_prior(likelihood.model, prior_lower, prior_upper, search_box,
                                  support_level)
