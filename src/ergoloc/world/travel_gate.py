@@ -7,9 +7,10 @@ the robot stands still: pressed against an object, stalled, or waiting for
 its drive, it reads "no collision" again and again at the same point.  A
 collision sensor (an IMU impact detector) only fires at the impact, so the
 long pushes that follow it fill the collision boundary with free readings:
-stage 1 learns that a boundary is mostly free (a contrast of a few times
-over free space instead of tens), and stage 2 weighs a pose by how long
-the robot happened to push somewhere.
+stage 1 learns that a boundary is mostly free (on the Sphero scenario
+without the gate, p on the boundary was only 5-8 times its free-space
+value), and stage 2 weighs a pose by how long the robot happened to push
+somewhere.
 
 :class:`TravelGatedRobot` wraps any :class:`ergoloc.world.robot.Robot` and
 keeps a free reading (``y = 0``) only when the sensing point has moved at
@@ -24,10 +25,9 @@ are thinned.
 
 Measured on ``scenarios/sphero-experiment.toml`` (MuJoCo Sphero, kernel
 learner with a 3.5 cm bandwidth and prior mean 0.02, seeds 0-9): with
-``min_travel = 0.02``
-(2 cm, about a quarter of the robot's diameter) stage-1 AUC 0.88-0.95 and 6
-of 10 stage-2 runs within 0.05 / 0.1 rad, against 0.88-0.93 and 2 of 10
-without the gate.
+``min_travel = 0.02`` (2 cm, about a quarter of the robot's diameter)
+stage-1 AUC 0.88-0.95 and 6 of 10 stage-2 runs within 0.05 / 0.1 rad,
+against 0.88-0.93 and 2 of 10 without the gate.
 
 Recommended import::
 
