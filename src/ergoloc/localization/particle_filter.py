@@ -111,11 +111,15 @@ _GLOBAL_CELLS = (4, 48)
 _GLOBAL_ANGLES = 64
 
 
+def _model_cell(model) -> float:
+    """Largest cell width of the model's ``values`` grid (domain units)."""
+    return float(np.max((np.asarray(model.upper) - np.asarray(model.lower))
+                        / np.asarray(np.shape(model.values)[::-1])))
+
+
 def _global_grid(prior: BoxPrior, model) -> tuple[int, int, int]:
     """Default cells ``(n_x, n_y, n_phi)`` of the global proposal grid."""
-    shape = np.shape(model.values)[::-1]
-    cell = _GLOBAL_CELL_FACTOR * float(np.max(
-        (np.asarray(model.upper) - np.asarray(model.lower)) / np.asarray(shape)))
+    cell = _GLOBAL_CELL_FACTOR * _model_cell(model)
     n_xy = [int(np.clip(np.ceil((prior.upper[d] - prior.lower[d]) / cell), *_GLOBAL_CELLS))
             for d in range(2)]
     n_phi = max(1, int(np.ceil(_GLOBAL_ANGLES * prior.angle_width / (2.0 * np.pi) - 1e-9)))
@@ -133,10 +137,8 @@ def _make_prior(model, prior_lower, prior_upper, search_box, support_level: floa
     if points.shape[0] == 0:
         return BoxPrior(prior_lower, prior_upper)
     lo, hi = search_box
-    cell = float(np.max((np.asarray(model.upper) - np.asarray(model.lower))
-                        / np.asarray(np.shape(values)[::-1])))
     return ContainedPrior(prior_lower, prior_upper, points, weights, model.centre, lo, hi,
-                          margin=cell)
+                          margin=_model_cell(model))
 
 
 class ParticleFilter:

@@ -45,6 +45,7 @@ import numpy as np
 
 from ergoloc.localization.likelihood import ContactLikelihood
 from ergoloc.localization.prior import BoxPrior
+from ergoloc.world.transform import wrap_angle
 
 _TWO_PI = 2.0 * np.pi
 
@@ -76,23 +77,20 @@ class PoseGridProposal:
         self.prior = prior
         self.shape = cells
         self.max_contacts = int(max_contacts)
-        lo = prior.lower.copy()
         width = np.r_[prior.upper[:2] - prior.lower[:2], prior.angle_width]
-        self._lower = lo
+        self._lower = prior.lower.copy()
         self._cell = width / np.asarray(cells, dtype=float)
         self._log_volume = float(np.sum(np.log(self._cell)))
-        self._centres = self.centres()
+        axes = [self._lower[d] + (np.arange(cells[d]) + 0.5) * self._cell[d] for d in range(3)]
+        self._centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        self._centres[:, 2] = wrap_angle(self._centres[:, 2])
         self._inside = prior.contains(self._centres)
         self._log_w = np.full(int(np.prod(cells)), -np.inf)
         self.available = False
 
     def centres(self) -> np.ndarray:
-        """Cell centres, shape (n_x * n_y * n_phi, 3), C order over (x, y, phi)."""
-        axes = [self._lower[d] + (np.arange(self.shape[d]) + 0.5) * self._cell[d]
-                for d in range(3)]
-        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        grid[:, 2] = np.mod(grid[:, 2] + np.pi, _TWO_PI) - np.pi
-        return grid
+        """Cell centres, shape (n_x * n_y * n_phi, 3), C order over (x, y, phi) (a copy)."""
+        return self._centres.copy()
 
     def fit(self, likelihood: ContactLikelihood, points, counts,
             rng: np.random.Generator) -> PoseGridProposal:
@@ -149,7 +147,7 @@ class PoseGridProposal:
         k = rng.choice(self._log_w.size, size=n, p=np.exp(self._log_w))
         index = np.stack(np.unravel_index(k, self.shape), axis=1)
         theta = self._lower + (index + rng.random((n, 3))) * self._cell
-        theta[:, 2] = np.mod(theta[:, 2] + np.pi, _TWO_PI) - np.pi
+        theta[:, 2] = wrap_angle(theta[:, 2])
         return theta, self._log_w[k] - self._log_volume
 
     def log_density(self, theta) -> np.ndarray:
