@@ -321,7 +321,7 @@ def _explore_figures(result: ExploreResult, tmp: Path) -> None:
     sc = result.scenario
     likelihood, occupancy = evaluation_likelihood(result)
     contacts = result.sample_positions[result.readings == 1]
-    title = (f"{sc.name}: p(y=1|s), {result.controller}, {result.learner}, "
+    title = (f"{sc.name}\np(y=1|s), {result.controller}, {result.learner}, "
              f"AUC {result.metrics['auc'] or float('nan'):.3f}")
     if sc.dim == 2:
         outlines = sc.environment().outlines()
