@@ -22,11 +22,13 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 from typer.core import TyperCommand
 
+from ergoloc.experiments import benchmark as bench
 from ergoloc.experiments.compare import compare, parse_controllers, summary_markdown, write_compare
 from ergoloc.experiments.controllers import CONTROLLERS
 from ergoloc.experiments.cover import load_density, run_cover
 from ergoloc.experiments.demo import default_scenario, run_demo
 from ergoloc.experiments.explore import explore, write_explore
+from ergoloc.experiments.generate import GenerateOptions, write_layout
 from ergoloc.experiments.localize import localize, write_localize
 from ergoloc.experiments.predict import load_model, predict_points
 from ergoloc.experiments.rundir import check_target
@@ -345,3 +347,86 @@ def sweep_command(
                f"errors {s['translation_error_median']:.4f} / {s['rotation_error_median']:.4f} "
                f"rad, median time to converge {s['time_to_converge_median_s']} s "
                f"({s['converged']} converged); wrote {out}")
+
+
+ObjectsOption = Annotated[tuple[int, int], typer.Option(
+    help="Smallest and largest number of objects (2 to 6).")]
+BackendOption = Annotated[str, typer.Option(help="kinematic | mujoco.")]
+ModeOption = Annotated[str | None, typer.Option(
+    help="overlap | collision (default: overlap on kinematic, collision on mujoco).")]
+GapOption = Annotated[float | None, typer.Option(
+    help="Smallest gap between objects (default 0.03; mujoco: robot diameter + 1 cm).")]
+ExploreDurationOption = Annotated[float | None, typer.Option(
+    help="Stage 1 seconds (default 60; mujoco 120).")]
+LocalizeDurationOption = Annotated[float | None, typer.Option(
+    help="Stage 2 seconds (default 60; mujoco 130).")]
+FalsePositiveOption = Annotated[float | None, typer.Option(
+    help="Fixed false-positive rate (default: drawn per layout).")]
+FalseNegativeOption = Annotated[float | None, typer.Option(
+    help="Fixed false-negative rate (default: drawn per layout).")]
+
+
+@app.command("generate")
+def generate_command(
+    seed: Annotated[int, typer.Option(help="Layout seed (tune below 1000, report from 1000).")],
+    out: Annotated[Path, typer.Option(help="Scenario file to create (.toml).")],
+    objects: ObjectsOption = (2, 6),
+    backend: BackendOption = "kinematic",
+    mode: ModeOption = None,
+    min_gap: GapOption = None,
+    explore_duration: ExploreDurationOption = None,
+    localize_duration: LocalizeDurationOption = None,
+    false_positive: FalsePositiveOption = None,
+    false_negative: FalseNegativeOption = None,
+) -> None:
+    """Write one random, complete scenario (a generated layout) that a user can edit."""
+    try:
+        options = GenerateOptions(objects=objects, backend=backend, mode=mode, min_gap=min_gap,
+                                  explore_duration=explore_duration,
+                                  localize_duration=localize_duration,
+                                  false_positive=false_positive, false_negative=false_negative)
+        write_layout(out, seed, options)
+    except ValueError as err:
+        _fail(str(err))
+    typer.echo(f"wrote {out}")
+
+
+@app.command("benchmark")
+def benchmark_command(
+    layouts: Annotated[int, typer.Option(help="Number of generated layouts.")],
+    out: Annotated[Path, typer.Option(help="Run directory to create.")],
+    seed: Annotated[int, typer.Option(
+        help="First layout seed; layout i has seed SEED + i, also its trial seed.")] = 1000,
+    stage: Annotated[str, typer.Option(help="explore | localize | both.")] = "both",
+    controller: Annotated[list[str] | None, typer.Option(
+        help="ergodic | eer | random | lawnmower; repeat for several (default: ergodic).")
+    ] = None,
+    objects: ObjectsOption = (2, 6),
+    backend: BackendOption = "kinematic",
+    mode: ModeOption = None,
+    min_gap: GapOption = None,
+    explore_duration: ExploreDurationOption = None,
+    localize_duration: LocalizeDurationOption = None,
+    false_positive: FalsePositiveOption = None,
+    false_negative: FalseNegativeOption = None,
+    jobs: Annotated[int, typer.Option(help="Local worker processes (joblib).")] = 1,
+    dask_scheduler: Annotated[str | None, typer.Option(
+        help="Run the trials on a Dask cluster at this address.")] = None,
+) -> None:
+    """Both stages on many generated layouts, with failures classified and paired tests."""
+    try:
+        check_target(out)
+        options = GenerateOptions(objects=objects, backend=backend, mode=mode, min_gap=min_gap,
+                                  explore_duration=explore_duration,
+                                  localize_duration=localize_duration,
+                                  false_positive=false_positive, false_negative=false_negative)
+        with progress_bar("layouts") as progress:
+            result = bench.benchmark(layouts=layouts, seed=seed, stage=stage,
+                                     controllers=tuple(controller or ("ergodic",)),
+                                     options=options, jobs=jobs, dask_scheduler=dask_scheduler,
+                                     progress=progress)
+        bench.write_benchmark(result, out)
+    except ValueError as err:
+        _fail(str(err))
+    typer.echo(bench.summary_markdown(result["summary"]))
+    typer.echo(f"wrote {out}")

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ergoloc.experiments.controllers import CONTROLLERS
+from ergoloc.experiments.executors import check_jobs, run_tasks
 from ergoloc.experiments.metrics import intervals_overlap, wilson_interval
 from ergoloc.experiments.rundir import run_directory, write_json
 from ergoloc.experiments.scenario import load_scenario
@@ -53,43 +54,6 @@ def parse_controllers(text: str) -> tuple[str, ...]:
     if len(set(names)) != len(names):
         raise ValueError(f"controllers: names must not repeat, got {text!r}")
     return names
-
-
-def _execute(tasks: list[dict], jobs: int, dask_scheduler: str | None,
-             progress: Callable[[int, int], None] | None) -> list[dict]:
-    """Run trials and return their results in task order."""
-    total = len(tasks)
-    results: list[dict | None] = [None] * total
-    done = 0
-    if dask_scheduler is not None:
-        try:
-            from dask.distributed import Client, as_completed
-        except ImportError:
-            raise ValueError("dask_scheduler: needs the optional extra "
-                             "'ergoloc[distributed]'") from None
-        with Client(dask_scheduler) as client:
-            futures = [client.submit(run_trial, **task, pure=False) for task in tasks]
-            index = {f.key: i for i, f in enumerate(futures)}
-            for future in as_completed(futures):
-                results[index[future.key]] = future.result()
-                done += 1
-                if progress is not None:
-                    progress(done, total)
-        return results
-    if jobs == 1:
-        for i, task in enumerate(tasks):
-            results[i] = run_trial(**task)
-            if progress is not None:
-                progress(i + 1, total)
-        return results
-    from joblib import Parallel, delayed
-
-    stream = Parallel(n_jobs=jobs, return_as="generator")(delayed(run_trial)(**t) for t in tasks)
-    for i, result in enumerate(stream):
-        results[i] = result
-        if progress is not None:
-            progress(i + 1, total)
-    return results
 
 
 def compare(scenario_path, *, seeds: int, stage: str = "both",
@@ -123,17 +87,17 @@ def compare(scenario_path, *, seeds: int, stage: str = "both",
         raise ValueError(f"seeds: must be an integer >= 1, got {seeds}")
     if stage not in STAGES:
         raise ValueError(f"stage: must be one of {', '.join(STAGES)}, got {stage!r}")
-    if int(jobs) != jobs or jobs < 1:
-        raise ValueError(f"jobs: must be an integer >= 1, got {jobs}")
+    check_jobs(jobs)
     scenario = load_scenario(scenario_path)
     if stage != "explore" and scenario.localize is None:
         raise ValueError(f"{scenario_path}: localize: stage {stage!r} needs a [localize] "
                          "section")
-    tasks = [dict(scenario_path=str(scenario_path), seed=s, stage=stage,
+    tasks = [dict(scenario=str(scenario_path), seed=s, stage=stage,
                   controllers=tuple(controllers), explore_duration=explore_duration,
                   localize_duration=localize_duration, particles=particles, panels=(s == 0))
              for s in range(int(seeds))]
-    trials = _execute(tasks, int(jobs), dask_scheduler, progress)
+    trials = run_tasks(run_trial, tasks, jobs=jobs, dask_scheduler=dask_scheduler,
+                       progress=progress)
     return {"summary": summarize(trials, controllers, scenario.name, stage), "trials": trials}
 
 

@@ -122,3 +122,51 @@ def wilson_interval(successes: int, trials: int, z: float = 1.959963984540054
 def intervals_overlap(a: tuple[float, float], b: tuple[float, float]) -> bool:
     """Whether two closed intervals overlap."""
     return a[0] <= b[1] and b[0] <= a[1]
+
+
+def paired_tests(success_a, success_b, time_a, time_b) -> dict:
+    """Paired comparison of two controllers run on the same trials.
+
+    Parameters
+    ----------
+    success_a, success_b : array_like of bool, shape (n,)
+        Success of each controller on trial ``i``.
+    time_a, time_b : array_like of float, shape (n,)
+        Time to converge on trial ``i``; a run that never converged carries
+        its run duration (censored at the end, so it counts as slowest).
+
+    Returns
+    -------
+    dict
+        ``mcnemar``: the exact McNemar test on success, ``a_only`` and
+        ``b_only`` (discordant trials), two-sided ``p_value`` (binomial on the
+        discordant pairs; 1.0 when there are none) and ``better`` (``"a"``,
+        ``"b"`` or ``"tie"``); ``wilcoxon``: the signed-rank test on time to
+        converge, ``n`` (pairs with a nonzero difference), ``median_difference_s``
+        (median of ``time_a - time_b``), two-sided ``p_value`` (None with no
+        nonzero difference) and ``faster`` (``"a"``, ``"b"`` or ``"tie"``).
+    """
+    from scipy.stats import binomtest, wilcoxon
+
+    sa, sb = np.asarray(success_a, dtype=bool), np.asarray(success_b, dtype=bool)
+    ta, tb = np.asarray(time_a, dtype=float), np.asarray(time_b, dtype=float)
+    if not (sa.shape == sb.shape == ta.shape == tb.shape) or sa.ndim != 1:
+        raise ValueError(f"success_b: the four paired arrays must have one common length, got "
+                         f"{sa.shape}, {sb.shape}, {ta.shape}, {tb.shape}")
+    a_only, b_only = int(np.sum(sa & ~sb)), int(np.sum(~sa & sb))
+    p_success = 1.0 if a_only + b_only == 0 else float(
+        binomtest(a_only, a_only + b_only, 0.5).pvalue)
+    diff = ta - tb
+    nonzero = diff[diff != 0]
+    p_time = None if nonzero.size == 0 else float(wilcoxon(nonzero).pvalue)
+    median = float(np.median(diff)) if diff.size else 0.0
+    return {
+        "mcnemar": {"a_only": a_only, "b_only": b_only, "p_value": p_success,
+                    "better": _side(a_only - b_only, "a", "b")},
+        "wilcoxon": {"n": int(nonzero.size), "median_difference_s": median,
+                     "p_value": p_time, "faster": _side(-median, "a", "b")},
+    }
+
+
+def _side(value: float, positive: str, negative: str) -> str:
+    return positive if value > 0 else negative if value < 0 else "tie"

@@ -50,6 +50,19 @@ def sweep_generator(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([int(seed), 3]))
 
 
+#: Streams of a generated layout: what it holds, its geometry, and the rest (noise, starts, theta).
+LAYOUT_STREAMS = ("plan", "geometry", "rest")
+
+
+def layout_streams(seed: int) -> dict[str, np.random.Generator]:
+    """Named generators that draw generated layout ``seed`` (their own seed branch)."""
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"seed: must be an integer >= 0, got {seed}")
+    children = np.random.SeedSequence([int(seed), 4]).spawn(len(LAYOUT_STREAMS))
+    return {name: np.random.default_rng(child) for name, child in zip(LAYOUT_STREAMS, children,
+                                                                       strict=True)}
+
+
 def control_steps(duration: float, dt: float) -> int:
     """Number of control steps of a run, ``round(duration / dt)``, at least one.
 

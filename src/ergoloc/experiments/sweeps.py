@@ -19,13 +19,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ergoloc.experiments.executors import check_jobs, run_tasks
 from ergoloc.experiments.localize import localize
 from ergoloc.experiments.metrics import wilson_interval
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import sweep_generator
 from ergoloc.models import GridModel
-from ergoloc.world.environment import MovedEnvironment
+from ergoloc.world.environment import draw_contained_pose
 
 #: Most prior draws per accepted transform before giving up.
 MAX_DRAWS_PER_TRANSFORM = 1000
@@ -48,8 +49,8 @@ def draw_transforms(scenario: Scenario, n: int, rng: np.random.Generator) -> np.
     Raises
     ------
     ValueError
-        If the prior rarely keeps the objects inside W (fewer than one in
-        :data:`MAX_DRAWS_PER_TRANSFORM` draws).
+        If :data:`MAX_DRAWS_PER_TRANSFORM` draws from the prior give no
+        transform that keeps the objects inside W.
     """
     loc = scenario.localize
     if loc is None:
@@ -57,19 +58,17 @@ def draw_transforms(scenario: Scenario, n: int, rng: np.random.Generator) -> np.
     if int(n) != n or n < 1:
         raise ValueError(f"n: must be an integer >= 1, got {n}")
     env = scenario.environment()
-    centre = scenario.domain.centre
-    lo, hi = np.asarray(loc.prior_lower), np.asarray(loc.prior_upper)
-    w_lo, w_hi = np.asarray(loc.search_lower), np.asarray(loc.search_upper)
     out = []
-    for _ in range(int(n) * MAX_DRAWS_PER_TRANSFORM):
-        theta = lo + (hi - lo) * rng.random(3)
-        b_lo, b_hi = MovedEnvironment(env, theta, centre).bounds()
-        if np.all(b_lo >= w_lo) and np.all(b_hi <= w_hi):
-            out.append(theta)
-            if len(out) == n:
-                return np.asarray(out)
-    raise ValueError(f"{scenario.source}: localize.prior_lower: the prior keeps every object "
-                     f"inside the search space in too few draws ({len(out)} of {n} found)")
+    for _ in range(int(n)):
+        theta = draw_contained_pose(env, scenario.domain.centre, loc.prior_lower,
+                                    loc.prior_upper, loc.search_lower, loc.search_upper, rng,
+                                    MAX_DRAWS_PER_TRANSFORM)
+        if theta is None:
+            raise ValueError(f"{scenario.source}: localize.prior_lower: the prior keeps every "
+                             f"object inside the search space in too few draws ({len(out)} of "
+                             f"{n} found)")
+        out.append(theta)
+    return np.asarray(out)
 
 
 def with_theta(scenario: Scenario, theta) -> Scenario:
@@ -98,27 +97,11 @@ def transform_sweep(scenario: Scenario, model: GridModel, *, n: int = 20, seed: 
         ``rotation_error_median``, ``time_to_converge_median_s`` (over the
         runs that converged) and ``converged``.
     """
-    if int(jobs) != jobs or jobs < 1:
-        raise ValueError(f"jobs: must be an integer >= 1, got {jobs}")
+    check_jobs(jobs)
     thetas = draw_transforms(scenario, n, sweep_generator(seed))
-    tasks = [(scenario, model, th, int(seed) + i, duration, particles)
-             for i, th in enumerate(thetas)]
-    if jobs == 1:
-        runs = []
-        for i, task in enumerate(tasks):
-            runs.append(_one(*task))
-            if progress is not None:
-                progress(i + 1, len(tasks))
-    else:
-        from joblib import Parallel, delayed
-
-        runs = []
-        stream = Parallel(n_jobs=int(jobs), return_as="generator")(
-            delayed(_one)(*task) for task in tasks)
-        for i, metrics in enumerate(stream):
-            runs.append(metrics)
-            if progress is not None:
-                progress(i + 1, len(tasks))
+    tasks = [dict(scenario=scenario, model=model, theta=th, seed=int(seed) + i,
+                  duration=duration, particles=particles) for i, th in enumerate(thetas)]
+    runs = run_tasks(_one, tasks, jobs=jobs, progress=progress)
     k = sum(r["success"] for r in runs)
     converged = [r["time_to_converge_s"] for r in runs if r["time_to_converge_s"] is not None]
     summary = {

@@ -21,7 +21,7 @@ import traceback
 
 from ergoloc.experiments.explore import evaluation_likelihood, explore
 from ergoloc.experiments.localize import localize
-from ergoloc.experiments.scenario import load_scenario
+from ergoloc.experiments.scenario import Scenario, load_scenario
 
 #: Stages a comparison can run.
 STAGES = ("explore", "localize", "both")
@@ -48,15 +48,15 @@ def _localization_panel(result) -> dict:
             "eid": None if last is None else last["eid"]}
 
 
-def run_trial(scenario_path: str, seed: int, stage: str, controllers: tuple[str, ...],
+def run_trial(scenario: Scenario | str, seed: int, stage: str, controllers: tuple[str, ...],
               explore_duration: float | None = None, localize_duration: float | None = None,
               particles: int | None = None, panels: bool = False) -> dict:
     """Run every controller on one seed.
 
     Parameters
     ----------
-    scenario_path : str
-        Scenario TOML file (read in the worker).
+    scenario : Scenario or str
+        A validated scenario, or a scenario TOML file (read in the worker).
     seed : int
     stage : {"explore", "localize", "both"}
     controllers : tuple of str
@@ -79,7 +79,8 @@ def run_trial(scenario_path: str, seed: int, stage: str, controllers: tuple[str,
     """
     if stage not in STAGES:
         raise ValueError(f"stage: must be one of {', '.join(STAGES)}, got {stage!r}")
-    scenario = load_scenario(scenario_path)
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
     rows, series = [], {}
     figure = {"explore": {}, "localize": {}}
     ergodic_model = None

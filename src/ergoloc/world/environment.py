@@ -203,3 +203,41 @@ class MovedEnvironment(_Queries):
     def as_environment(self) -> Environment:
         """The equivalent environment with every shape moved into W."""
         return self.environment.transformed(self.theta, self.centre)
+
+
+def draw_contained_pose(environment: Environment, centre, prior_lower, prior_upper, lower,
+                        upper, rng: np.random.Generator, max_draws: int,
+                        decimals: int | None = None) -> np.ndarray | None:
+    """A pose from a uniform box prior that keeps every object inside a box (rejection).
+
+    Parameters
+    ----------
+    environment : Environment
+        Planar objects in the model frame.
+    centre : array_like, shape (2,)
+        Centre ``c_P`` of the model domain.
+    prior_lower, prior_upper : array_like, shape (3,)
+        The uniform prior box over ``(t_x, t_y, phi)``.
+    lower, upper : array_like, shape (2,)
+        The box (the search space W) that must contain the moved objects.
+    rng : numpy.random.Generator
+    max_draws : int
+        Draws before giving up.
+    decimals : int, optional
+        Round each draw to this many decimals before testing it (the angle
+        kept inside the prior box).
+
+    Returns
+    -------
+    ndarray, shape (3,), or None when no draw was accepted.
+    """
+    lo, hi = np.asarray(prior_lower, dtype=float), np.asarray(prior_upper, dtype=float)
+    w_lo, w_hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    for _ in range(int(max_draws)):
+        theta = lo + (hi - lo) * rng.random(3)
+        if decimals is not None:
+            theta = np.clip(np.round(theta, decimals), lo, hi)
+        b_lo, b_hi = MovedEnvironment(environment, theta, centre).bounds()
+        if np.all(b_lo >= w_lo) and np.all(b_hi <= w_hi):
+            return theta
+    return None

@@ -226,7 +226,15 @@ def _on_segment(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> bool:
 
 
 def _segments_touch(a, b, c, d) -> bool:
-    """Whether closed segments ``ab`` and ``cd`` share at least one point."""
+    """Whether closed segments ``ab`` and ``cd`` share at least one point.
+
+    Segments whose bounding boxes are disjoint never touch; testing that
+    first (exactly) keeps rounding in the orientation signs from making two
+    separate pieces of one line cross, as rotated collinear edges would.
+    """
+    if (max(a[0], b[0]) < min(c[0], d[0]) or max(c[0], d[0]) < min(a[0], b[0])
+            or max(a[1], b[1]) < min(c[1], d[1]) or max(c[1], d[1]) < min(a[1], b[1])):
+        return False
     o1, o2, o3, o4 = _orient(a, b, c), _orient(a, b, d), _orient(c, d, a), _orient(c, d, b)
     if o1 != o2 and o3 != o4:
         return True

@@ -1,0 +1,75 @@
+"""Running independent trials serially, in a local process pool or on a Dask cluster.
+
+Every trial function used here is a pure function of its keyword arguments
+(seeds included), so the three executors return identical results, always
+in task order.
+
+Recommended import::
+
+    from ergoloc.experiments.executors import run_tasks
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+
+def check_jobs(jobs) -> int:
+    """``jobs`` as an integer >= 1 (``ValueError`` naming the field otherwise)."""
+    if int(jobs) != jobs or jobs < 1:
+        raise ValueError(f"jobs: must be an integer >= 1, got {jobs}")
+    return int(jobs)
+
+
+def run_tasks(fn: Callable[..., dict], tasks: list[dict], *, jobs: int = 1,
+              dask_scheduler: str | None = None,
+              progress: Callable[[int, int], None] | None = None) -> list:
+    """``[fn(**task) for task in tasks]``, run by the chosen executor.
+
+    Parameters
+    ----------
+    fn : callable
+        A picklable module-level function.
+    tasks : list of dict
+        Keyword arguments of each call.
+    jobs : int >= 1
+        Local worker processes (joblib); ignored with ``dask_scheduler``.
+    dask_scheduler : str, optional
+        Address of a running Dask scheduler, e.g. ``tcp://127.0.0.1:8786``
+        (optional extra ``distributed``).
+    progress : callable, optional
+        ``progress(done, total)`` as calls finish.
+    """
+    jobs = check_jobs(jobs)
+    total = len(tasks)
+    results: list = [None] * total
+
+    def report(done: int) -> None:
+        if progress is not None:
+            progress(done, total)
+
+    if dask_scheduler is not None:
+        try:
+            from dask.distributed import Client, as_completed
+        except ImportError:
+            raise ValueError("dask_scheduler: needs the optional extra "
+                             "'ergoloc[distributed]'") from None
+        with Client(dask_scheduler) as client:
+            futures = [client.submit(fn, **task, pure=False) for task in tasks]
+            index = {f.key: i for i, f in enumerate(futures)}
+            for done, future in enumerate(as_completed(futures), start=1):
+                results[index[future.key]] = future.result()
+                report(done)
+        return results
+    if jobs == 1:
+        for i, task in enumerate(tasks):
+            results[i] = fn(**task)
+            report(i + 1)
+        return results
+    from joblib import Parallel, delayed
+
+    stream = Parallel(n_jobs=jobs, return_as="generator")(delayed(fn)(**t) for t in tasks)
+    for i, result in enumerate(stream):
+        results[i] = result
+        report(i + 1)
+    return results
