@@ -37,7 +37,7 @@ from ergoloc.experiments.controllers import CONTROLLERS
 from ergoloc.experiments.executors import check_jobs, run_tasks
 from ergoloc.experiments.generate import GenerateOptions, generate
 from ergoloc.experiments.localize import SUCCESS_TOLERANCE
-from ergoloc.experiments.metrics import paired_tests, wilson_interval
+from ergoloc.experiments.metrics import describe_paired, paired_tests, wilson_interval
 from ergoloc.experiments.rundir import run_directory, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.trials import STAGES, run_trial
@@ -272,15 +272,7 @@ def summary_markdown(summary: dict) -> str:
         lines.append(f"| {c} | {loc} | {f['search']} / {f['model']} / {f['error']} | "
                      f"{_fmt(s['auc_median'])} | {s['all_objects_found']}/{s['trials']} |")
     lines.append("")
-    for pair in summary.get("paired", []):
-        m, w = pair["mcnemar"], pair["wilcoxon"]
-        better = {"a": pair["a"], "b": pair["b"], "tie": "neither"}
-        lines.append(f"- {pair['a']} vs {pair['b']}: exact McNemar on success p = "
-                     f"{m['p_value']:.3g} ({m['a_only']} layouts only {pair['a']} localized, "
-                     f"{m['b_only']} only {pair['b']}; better: {better[m['better']]}); "
-                     f"Wilcoxon signed-rank on time to converge p = "
-                     f"{_fmt(w['p_value'], '.3g')} over {w['n']} pairs, median difference "
-                     f"{w['median_difference_s']:.1f} s (faster: {better[w['faster']]}).")
+    lines += [f"- {describe_paired(p['a'], p['b'], p)}" for p in summary.get("paired", [])]
     if summary["failed_runs"]:
         lines += ["", "Unsuccessful runs:", ""]
         for r in summary["failed_runs"]:

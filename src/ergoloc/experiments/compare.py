@@ -10,7 +10,10 @@ Dask cluster, and summarizes per controller:
   Wilson interval, median final translation and rotation errors, median time
   to converge over the trials that converged, median contacts;
 - for every pair of controllers whether their success intervals overlap (an
-  overlap means the data do not separate them).
+  overlap means the data do not separate them) and, since the controllers
+  run on the same seeds, the paired tests of
+  :func:`~ergoloc.experiments.metrics.paired_tests` (exact McNemar on
+  success, Wilcoxon signed-rank on time to converge).
 
 Trial results depend only on seed and settings, so the three executors give
 identical summaries.
@@ -31,7 +34,12 @@ import numpy as np
 
 from ergoloc.experiments.controllers import CONTROLLERS
 from ergoloc.experiments.executors import check_jobs, run_tasks
-from ergoloc.experiments.metrics import intervals_overlap, wilson_interval
+from ergoloc.experiments.metrics import (
+    describe_paired,
+    intervals_overlap,
+    paired_tests,
+    wilson_interval,
+)
 from ergoloc.experiments.rundir import run_directory, write_json
 from ergoloc.experiments.scenario import load_scenario
 from ergoloc.experiments.trials import STAGES, run_trial
@@ -131,7 +139,22 @@ def summarize(trials: list[dict], controllers, scenario: str, stage: str) -> dic
             {"a": a, "b": b, "overlap": intervals_overlap(summary[a]["success_interval"],
                                                           summary[b]["success_interval"])}
             for a, b in itertools.combinations(controllers, 2)]
+        out["localize_paired"] = [{"a": a, "b": b, **_paired(loc_rows[a], loc_rows[b])}
+                                  for a, b in itertools.combinations(controllers, 2)]
     return out
+
+
+def _paired(rows_a: list[dict], rows_b: list[dict]) -> dict:
+    """Paired tests over the seeds both controllers completed (see ``paired_tests``)."""
+    by_a, by_b = {r["seed"]: r for r in rows_a}, {r["seed"]: r for r in rows_b}
+    seeds = sorted(set(by_a) & set(by_b))
+
+    def converge(r: dict) -> float:
+        t = r["time_to_converge_s"]
+        return r["sim_time_s"] if t is None else t
+
+    return paired_tests([by_a[s]["success"] for s in seeds], [by_b[s]["success"] for s in seeds],
+                        [converge(by_a[s]) for s in seeds], [converge(by_b[s]) for s in seeds])
 
 
 def _explore_summary(rows: list[dict]) -> dict:
@@ -201,6 +224,8 @@ def summary_markdown(summary: dict) -> str:
             verdict = ("overlap: the data do not separate them" if pair["overlap"]
                        else "do not overlap")
             lines.append(f"- {pair['a']} vs {pair['b']}: success intervals {verdict}.")
+        lines += [f"- {describe_paired(p['a'], p['b'], p)}"
+                  for p in summary.get("localize_paired", [])]
         lines.append("")
     if summary["failures"]:
         lines += ["## Failed runs", ""]

@@ -168,5 +168,17 @@ def paired_tests(success_a, success_b, time_a, time_b) -> dict:
     }
 
 
+def describe_paired(a: str, b: str, tests: dict) -> str:
+    """One Markdown sentence for the result of :func:`paired_tests` between ``a`` and ``b``."""
+    m, w = tests["mcnemar"], tests["wilcoxon"]
+    name = {"a": a, "b": b, "tie": "neither"}
+    p_time = "-" if w["p_value"] is None else f"{w['p_value']:.3g}"
+    return (f"{a} vs {b}: exact McNemar on success p = {m['p_value']:.3g} ({m['a_only']} "
+            f"trials only {a} succeeded, {m['b_only']} only {b}; better: {name[m['better']]}); "
+            f"Wilcoxon signed-rank on time to converge p = {p_time} over {w['n']} pairs, "
+            f"median difference {w['median_difference_s']:.1f} s (faster: "
+            f"{name[w['faster']]}).")
+
+
 def _side(value: float, positive: str, negative: str) -> str:
     return positive if value > 0 else negative if value < 0 else "tie"
