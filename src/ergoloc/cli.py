@@ -12,6 +12,7 @@ Recommended import::
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Annotated
@@ -366,6 +367,11 @@ FalseNegativeOption = Annotated[float | None, typer.Option(
     help="Fixed false-negative rate (default: drawn per layout).")]
 
 
+def _generate_options(values: dict) -> GenerateOptions:
+    """The generator options among a command's parameter values."""
+    return GenerateOptions(**{f.name: values[f.name] for f in dataclasses.fields(GenerateOptions)})
+
+
 @app.command("generate")
 def generate_command(
     seed: Annotated[int, typer.Option(help="Layout seed (tune below 1000, report from 1000).")],
@@ -380,12 +386,9 @@ def generate_command(
     false_negative: FalseNegativeOption = None,
 ) -> None:
     """Write one random, complete scenario (a generated layout) that a user can edit."""
+    values = locals()
     try:
-        options = GenerateOptions(objects=objects, backend=backend, mode=mode, min_gap=min_gap,
-                                  explore_duration=explore_duration,
-                                  localize_duration=localize_duration,
-                                  false_positive=false_positive, false_negative=false_negative)
-        write_layout(out, seed, options)
+        write_layout(out, seed, _generate_options(values))
     except ValueError as err:
         _fail(str(err))
     typer.echo(f"wrote {out}")
@@ -414,12 +417,10 @@ def benchmark_command(
         help="Run the trials on a Dask cluster at this address.")] = None,
 ) -> None:
     """Both stages on many generated layouts, with failures classified and paired tests."""
+    values = locals()
     try:
         check_target(out)
-        options = GenerateOptions(objects=objects, backend=backend, mode=mode, min_gap=min_gap,
-                                  explore_duration=explore_duration,
-                                  localize_duration=localize_duration,
-                                  false_positive=false_positive, false_negative=false_negative)
+        options = _generate_options(values)
         with progress_bar("layouts") as progress:
             result = bench.benchmark(layouts=layouts, seed=seed, stage=stage,
                                      controllers=tuple(controller or ("ergodic",)),

@@ -110,9 +110,21 @@ class ContactLikelihood:
             for j in range(0, n_points, cols):
                 yield slice(i, min(i + rows, n_theta)), slice(j, min(j + cols, n_points))
 
-    def _contact_block(self, theta: np.ndarray, points: np.ndarray) -> np.ndarray:
-        p = model_probability(self.model, inverse(theta, points, self.centre))
+    def noisy_contact(self, p) -> np.ndarray:
+        """P(y = 1) of the noisy sensor where the model says ``p``: ``fp + (1 - fp - fn) p``."""
         return self.false_positive + (1.0 - self.false_positive - self.false_negative) * p
+
+    def reading_log_prob(self, p, reading: bool) -> np.ndarray:
+        """``log P(y = reading)`` where the model says ``p`` (clipped to ``[eps, 1 - eps]``).
+
+        Monotone in ``p``: increasing for a contact, decreasing for a free reading.
+        """
+        p1 = self.noisy_contact(np.asarray(p, dtype=float))
+        return np.log(np.clip(p1 if reading else 1.0 - p1, self.eps, 1.0 - self.eps))
+
+    def _contact_block(self, theta: np.ndarray, points: np.ndarray) -> np.ndarray:
+        return self.noisy_contact(model_probability(self.model, inverse(theta, points,
+                                                                        self.centre)))
 
     def prob_contact(self, theta, points) -> np.ndarray:
         """P(y = 1 | theta, x), clipped to ``[eps, 1 - eps]``.

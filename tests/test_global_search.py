@@ -1,0 +1,130 @@
+"""Branch and bound over the pose box: against brute force, admissible bounds, both kernels."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ergoloc.localization import bound_kernel
+from ergoloc.localization.global_search import GlobalSearch
+from ergoloc.localization.likelihood import ContactLikelihood
+from ergoloc.localization.prior import BoxPrior
+from ergoloc.localization.synthetic import SmoothDiscsModel
+from ergoloc.models import GridModel
+from ergoloc.world.transform import apply
+
+THETA = np.array([0.55, 0.5, 2.2])
+BACKENDS = ["numpy"] + (["numba"] if bound_kernel.HAVE_NUMBA else [])
+
+
+@pytest.fixture(scope="module")
+def model():
+    discs = SmoothDiscsModel([[0.3, 0.35], [0.68, 0.62], [0.7, 0.25]], [0.14, 0.09, 0.05], 0.01)
+    return GridModel.from_estimator(discs, [0, 0], [1, 1], (32, 32))
+
+
+def readings(model, theta, n, rng, fp=0.0):
+    """``n`` readings at random points of W under the moved model."""
+    lik = ContactLikelihood(model)
+    x = rng.uniform(0.0, 1.1, (n, 2))
+    p = lik.prob_contact(theta[None], x)[0]
+    y = rng.random(n) < np.clip(p + fp, 0, 1)
+    # Add contacts so that the problem is well posed.
+    s = rng.uniform(0, 1, (4000, 2))
+    inside = s[model.contact_likelihood(s) > 0.6][: n // 5]
+    return np.vstack([x, apply(theta, inside, model.centre)]), np.r_[y, np.ones(len(inside),
+                                                                                   bool)]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_search_matches_brute_force_on_the_leaf_grid(model, backend, seed):
+    rng = np.random.default_rng(seed)
+    x, y = readings(model, THETA, 60, rng)
+    lik = ContactLikelihood(model, false_positive=0.01, false_negative=0.05)
+    prior = BoxPrior([0.35, 0.3, -np.pi], [0.75, 0.7, np.pi])
+    search = GlobalSearch(lik, prior, resolution=(0.02, math.radians(4.0)), backend=backend)
+    result = search.search(x, y)
+    grid = search.grid_poses(x)
+    grid = grid[prior.contains(grid)]
+    brute = lik.log_likelihood(grid, x, y)
+    assert result.certified and result.bound_gap <= 0.0
+    assert result.log_likelihood == pytest.approx(brute.max(), abs=1e-9)
+    np.testing.assert_allclose(result.theta, grid[np.argmax(brute)], atol=1e-12)
+    # Far fewer exact evaluations than brute force.
+    assert result.leaves < 0.2 * len(grid)
+    assert result.polished_log_likelihood >= result.log_likelihood
+    np.testing.assert_allclose(result.modes[0], result.polished)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_search_finds_the_true_pose_on_a_full_prior_box(model, backend):
+    rng = np.random.default_rng(5)
+    x, y = readings(model, THETA, 300, rng)
+    lik = ContactLikelihood(model)
+    search = GlobalSearch(lik, BoxPrior([0.0, 0.0, -np.pi], [1.2, 1.0, np.pi]),
+                          backend=backend)
+    result = search.search(x, y)
+    assert result.certified
+    assert np.linalg.norm(result.polished[:2] - THETA[:2]) < 0.02
+    assert abs(result.polished[2] - THETA[2]) < math.radians(2.0)
+    truth = lik.log_likelihood(THETA[None], x, y)[0]
+    assert result.polished_log_likelihood >= truth - 1e-9
+
+
+def test_node_bounds_hold_over_the_whole_node(model):
+    """Every pose sampled inside a node scores at most the node's bound (continuum, not grid)."""
+    rng = np.random.default_rng(3)
+    x, y = readings(model, THETA, 80, rng)
+    lik = ContactLikelihood(model, false_positive=0.02, false_negative=0.1)
+    prior = BoxPrior([0.0, 0.0, -np.pi], [1.2, 1.0, np.pi])
+    search = GlobalSearch(lik, prior, resolution=(0.01, math.radians(1.0)))
+    c = np.ones(len(x))
+    xbar = x.mean(axis=0)
+    v = x - xbar
+    g = search._grid(xbar)
+    checked = 0
+    for kt, ka in [(0, 0), (1, 0), (0, 2), (2, 3), (4, 4), (g["kt"], g["ka"])]:
+        n_u, n_a = g["n_u"] >> kt, g["n_phi"] >> ka
+        nodes = np.column_stack([np.full(40, kt), np.full(40, ka), rng.integers(0, n_u, 40),
+                                 rng.integers(0, n_u, 40), rng.integers(0, n_a, 40)])
+        bounds = search._bounds(nodes, g, xbar, v, np.linalg.norm(v, axis=1), y, c)
+        u_c, w, phi, dphi = search._geometry(nodes, g)
+        for b in np.flatnonzero(np.isfinite(bounds)):
+            u = u_c[b] + w[b] * rng.uniform(-0.5, 0.5, (30, 2))
+            a = phi[b] + dphi[b] * rng.uniform(-0.5, 0.5, 30)
+            d = u - model.centre
+            t = xbar - np.column_stack([np.cos(a) * d[:, 0] - np.sin(a) * d[:, 1],
+                                        np.sin(a) * d[:, 0] + np.cos(a) * d[:, 1]])
+            ll = lik.log_likelihood(np.column_stack([t, a]), x, y, c)
+            assert np.all(ll <= bounds[b] + 1e-9)
+            checked += 1
+    assert checked > 100
+
+
+@pytest.mark.skipif(not bound_kernel.HAVE_NUMBA, reason="needs the optional extra 'fast'")
+def test_compiled_and_numpy_kernels_agree(model):
+    rng = np.random.default_rng(4)
+    x, y = readings(model, THETA, 200, rng)
+    lik = ContactLikelihood(model, false_positive=0.01)
+    prior = BoxPrior([0.0, 0.0, -np.pi], [1.2, 1.0, np.pi])
+    results = [GlobalSearch(lik, prior, backend=b).search(x, y) for b in ("numpy", "numba")]
+    assert results[0].log_likelihood == results[1].log_likelihood
+    np.testing.assert_array_equal(results[0].theta, results[1].theta)
+    assert results[0].nodes == results[1].nodes
+
+
+def test_errors_name_the_field(model):
+    lik = ContactLikelihood(model)
+    prior = BoxPrior([0.0, 0.0, -np.pi], [1.2, 1.0, np.pi])
+    with pytest.raises(ValueError, match="^resolution: "):
+        GlobalSearch(lik, prior, resolution=(0.0, 0.1))
+    with pytest.raises(ValueError, match="^epsilon: "):
+        GlobalSearch(lik, prior, epsilon=-1.0)
+    with pytest.raises(ValueError, match="^backend: "):
+        GlobalSearch(lik, prior, backend="gpu")
+    discs = SmoothDiscsModel([[0.3, 0.35]], [0.1], 0.01)
+    with pytest.raises(ValueError, match="^likelihood: "):
+        GlobalSearch(ContactLikelihood(discs), prior)
+    with pytest.raises(ValueError, match="^points: "):
+        GlobalSearch(lik, prior).search(np.zeros((0, 2)), np.zeros(0))
