@@ -43,7 +43,8 @@ def test_search_matches_brute_force_on_the_leaf_grid(model, backend, seed):
     x, y = readings(model, THETA, 60, rng)
     lik = ContactLikelihood(model, false_positive=0.01, false_negative=0.05)
     prior = BoxPrior([0.35, 0.3, -np.pi], [0.75, 0.7, np.pi])
-    search = GlobalSearch(lik, prior, resolution=(0.02, math.radians(4.0)), backend=backend)
+    search = GlobalSearch(lik, prior, resolution=(0.02, math.radians(4.0)), epsilon=0.0,
+                          backend=backend)
     result = search.search(x, y)
     grid = search.grid_poses(x)
     grid = grid[prior.contains(grid)]
@@ -128,3 +129,69 @@ def test_errors_name_the_field(model):
         GlobalSearch(ContactLikelihood(discs), prior)
     with pytest.raises(ValueError, match="^points: "):
         GlobalSearch(lik, prior).search(np.zeros((0, 2)), np.zeros(0))
+
+
+def _contacts(model, theta, n, rng):
+    s = rng.uniform(0, 1, (20000, 2))
+    return apply(theta, s[model.contact_likelihood(s) > 0.6][:n], model.centre)
+
+
+def test_filter_global_moves_find_a_mode_local_moves_miss(model):
+    """Few particles, no contact-set moves: only the global kernel reaches the true pose."""
+    from ergoloc.localization.particle_filter import ParticleFilter
+
+    rng = np.random.default_rng(3)
+    contacts = _contacts(model, THETA, 12, rng)
+    free = rng.uniform([0.0, 0.0], [1.2, 1.0], (300, 2))
+    lik = ContactLikelihood(model, false_positive=0.01)
+    free = free[lik.prob_contact(THETA[None], free)[0] < 0.3]
+    points = np.vstack([free, contacts])
+    readings = np.r_[np.zeros(len(free), dtype=int), np.ones(len(contacts), dtype=int)]
+    found = {}
+    for sweeps in (0, 3):
+        pf = ParticleFilter(lik, [0, 0, -np.pi], [1.2, 1.0, np.pi], 40,
+                            rng=np.random.default_rng(4), global_sweeps=sweeps,
+                            proposal_fraction=0.0, decorrelation=None)
+        pf.update(points, readings)
+        d = pf.diagnostics()
+        assert d["global_moves"] == (1 if sweeps else 0)
+        assert ("global" in d["moves"]) == bool(sweeps)
+        found[sweeps] = pf.best_particle()
+    ll_true = lik.log_likelihood(THETA[None], points, readings)[0]
+    assert lik.log_likelihood(found[3][None], points, readings)[0] > ll_true - 3.0
+    assert np.linalg.norm(found[3][:2] - THETA[:2]) < 0.03
+    assert np.linalg.norm(found[0][:2] - THETA[:2]) > 0.1
+
+
+def test_filter_global_schedule_doubling_and_period(model):
+    from ergoloc.localization.particle_filter import ParticleFilter
+
+    rng = np.random.default_rng(5)
+    points = _contacts(model, THETA, 40, rng)
+    pf = ParticleFilter(ContactLikelihood(model, false_positive=0.01), [0, 0, -np.pi],
+                        [1.2, 1.0, np.pi], 100, rng=np.random.default_rng(6),
+                        global_period=10_000, decorrelation=None)
+    counts = []
+    for k in range(0, 40, 4):
+        pf.update(points[k:k + 4], np.ones(4, dtype=int))
+        counts.append(pf.diagnostics()["global_moves"])
+    # 8, 16 and 32 contacts are reached after the 2nd, 4th and 8th batch; in between the
+    # estimate may fall below the last optimum and trigger a search of its own.
+    assert counts[0] == 0 and counts[1] >= 1 and counts[3] >= 2 and counts[7] >= 3
+    assert counts == sorted(counts)
+    # Periodic searches: after the first one, free readings alone trigger a search every
+    # `global_period` readings.
+    free = rng.uniform([0.0, 0.0], [1.2, 1.0], (400, 2))
+    lik = ContactLikelihood(model, false_positive=0.01)
+    free = free[lik.prob_contact(THETA[None], free)[0] < 0.05][:60]
+    searches = {}
+    for period in (20, 10_000):
+        pf = ParticleFilter(lik, [0, 0, -np.pi], [1.2, 1.0, np.pi], 100,
+                            rng=np.random.default_rng(6), global_first=4,
+                            global_period=period, decorrelation=None)
+        pf.update(points[:4], np.ones(4, dtype=int))
+        assert pf.diagnostics()["global_moves"] == 1
+        for k in range(0, 60, 10):
+            pf.update(free[k:k + 10], np.zeros(10, dtype=int))
+        searches[period] = pf.diagnostics()["global_moves"]
+    assert searches[20] >= 4 and searches[20] > searches[10_000]

@@ -222,3 +222,26 @@ def test_history_bad_cell(cell):
 def test_history_rejects_non_finite_points():
     with pytest.raises(ValueError, match="^points:"):
         MeasurementHistory(0.1).add([[np.nan, 0.0]], [0])
+
+
+def test_history_decorrelation_counts_one_reading_per_value_and_cell():
+    hist = MeasurementHistory(cell_size=0.001, decorrelation=0.1)
+    # A robot dwelling at one spot: 50 contacts and 50 free readings within 1 cm.
+    rng = np.random.default_rng(0)
+    pts = 0.42 + 0.01 * rng.random((100, 2))
+    y = np.r_[np.ones(50), np.zeros(50)]
+    snapped, counted = hist.add_counted(pts, y)
+    assert counted.sum() == 2 and counted[0] and counted[50]
+    assert len(hist) == 2 and hist.n_readings == 100
+    np.testing.assert_array_equal(hist.counts, [1, 1])
+    # A reading in a new cell counts again; one in a seen cell does not, in a later batch too.
+    _, counted = hist.add_counted([[0.65, 0.42], [0.43, 0.43]], [1, 1])
+    np.testing.assert_array_equal(counted, [True, False])
+    # Stored positions stay the fine snapped ones, not the decorrelation cell's centre.
+    assert np.all(np.abs(snapped - pts) <= 0.0005 + 1e-12)
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.1, np.inf])
+def test_history_bad_decorrelation(bad):
+    with pytest.raises(ValueError, match="^decorrelation:"):
+        MeasurementHistory(0.001, decorrelation=bad)

@@ -206,7 +206,8 @@ def test_filter_is_deterministic(model):
 
 
 def test_cached_history_likelihood_matches_recomputation(model):
-    pf = run_filter(model, seed=1, n_steps=300, n_particles=200, history_cell=0.0)
+    pf = run_filter(model, seed=1, n_steps=300, n_particles=200, history_cell=0.0,
+                    decorrelation=None)
     h = pf.history
     assert h.n_readings == 300
     x = trajectory(300)
@@ -330,10 +331,14 @@ def test_mh_budget_bounds_the_sweeps(model):
     (dict(jitter_scale=0.0), "jitter_scale"),
     (dict(jitter_floor=[0.1, 0.1, 0.0]), "jitter_floor"),
     (dict(mh_budget=0), "mh_budget"),
-    (dict(history_cell=-0.1), "cell_size"),
+    (dict(history_cell=-0.1), "history_cell"),
+    (dict(decorrelation=0.0), "decorrelation"),
     (dict(global_sweeps=-1), "global_sweeps"),
-    (dict(global_grid=(8, 8)), "global_grid"),
-    (dict(global_grid=(8, 0, 8)), "global_grid"),
+    (dict(global_resolution=(0.01,)), "global_resolution"),
+    (dict(global_std=(0.01, 0.0)), "global_std"),
+    (dict(global_first=0), "global_first"),
+    (dict(global_margin=0.0), "global_margin"),
+    (dict(bogus=1), "bogus"),
 ])
 def test_bad_filter_parameters(model, kwargs, field):
     args = dict(n_particles=10, rng=np.random.default_rng(0)) | kwargs

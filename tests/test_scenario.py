@@ -298,3 +298,24 @@ def test_unicycle_takes_one_bound_per_input(bound, ok):
     else:
         with pytest.raises(ScenarioError, match=r"^u\.toml: robot\.u_max: "):
             scenario_from_dict(data, "u.toml")
+
+
+@pytest.mark.parametrize("table, message", [
+    ("mh_stepz = 3", "localize.filter.mh_stepz: unknown filter setting"),
+    ("mh_steps = -3", "localize.filter.mh_steps: must be an integer >= 0"),
+    ("global_std = [0.01]", "localize.filter.global_std: must be 2 numbers > 0"),
+])
+def test_filter_settings_are_validated_at_load(tmp_path, table, message):
+    path = tmp_path / "s.toml"
+    path.write_text(open("scenarios/paper-2d.toml").read() + f"\n[localize.filter]\n{table}\n")
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(path)
+
+
+def test_filter_settings_reach_the_filter(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(open("scenarios/paper-2d.toml").read()
+                    + "\n[localize.filter]\nmh_steps = 1\ndecorrelation = 0.02\n")
+    settings = load_scenario(path).localize.filter_settings()
+    assert settings.mh_steps == 1 and settings.decorrelation == 0.02
+    assert settings.global_sweeps == 3

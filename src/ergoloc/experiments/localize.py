@@ -146,7 +146,8 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
     lower, upper = np.asarray(loc.search_lower), np.asarray(loc.search_upper)
     pf = ParticleFilter(likelihood, loc.prior_lower, loc.prior_upper, n_particles,
                         rng=streams["filter"],
-                        search_box=(lower, upper) if loc.environment_inside else None)
+                        search_box=(lower, upper) if loc.environment_inside else None,
+                        settings=loc.filter_settings())
     eid_shape = (loc.eid_grid, loc.eid_grid)
     dt = scenario.robot.dt
     ctrl = InformedController(controller, scenario.dynamics(), lower, upper, dt,
@@ -231,6 +232,7 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
     success = (final_t is not None and final_t <= SUCCESS_TOLERANCE[0]
                and final_r <= SUCCESS_TOLERANCE[1])
     ll_true = float(pf.history_log_likelihood(result.theta_true[None])[0])
+    optimum = pf.global_optimum()
     return {
         "scenario": result.scenario.name,
         "stage": "localize",
@@ -250,6 +252,9 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
         "history_ll_true": ll_true,
         "history_ll_estimate": diag["history_ll_estimate"],
         "history_ll_best": diag["history_ll_best"],
+        "history_ll_global": None if optimum is None else optimum.polished_log_likelihood,
+        "theta_global": None if optimum is None else optimum.polished.tolist(),
+        "global_searches": diag["global_moves"],
         "resamples": diag["resamples"],
         "collapse_recoveries": diag["collapse_recoveries"],
         "final_ess": float(pf.ess),

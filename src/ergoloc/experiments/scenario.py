@@ -32,6 +32,9 @@ Keys beyond the core contract, all optional:
   problem's premise that W contains the whole environment, used as prior
   knowledge (poses that move the learned environment out of W have zero
   prior probability).
+- ``[localize.filter]``: settings of the particle filter, the fields of
+  :class:`~ergoloc.localization.filter_settings.FilterSettings` (unknown
+  keys are rejected when the file is loaded).
 - ``[sensor] min_travel`` (domain units, default 0 = off): report a free
   reading only after the sensing point has moved this far from the last
   reported reading (:mod:`ergoloc.world.travel_gate`); every contact
@@ -71,6 +74,7 @@ from pydantic import (
 )
 
 from ergoloc.dynamics import ControlAffine, make_dynamics
+from ergoloc.localization.filter_settings import FilterSettings
 from ergoloc.world.environment import Environment, MovedEnvironment
 from ergoloc.world.kinematic import KinematicRobot
 from ergoloc.world.sensor import ContactSensor
@@ -328,6 +332,20 @@ class LocalizeConfig(_Table):
     eid_period: float = Field(default=0.5, gt=0)
     eid_grid: int = Field(default=48, ge=2)
     environment_inside: bool = True
+    filter: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("filter")
+    @classmethod
+    def _filter_settings(cls, value: dict) -> dict:
+        try:
+            FilterSettings.from_mapping(value)
+        except (TypeError, ValueError) as err:
+            raise ValueError(str(err)) from None
+        return value
+
+    def filter_settings(self) -> FilterSettings:
+        """The particle filter's settings of ``[localize.filter]`` (defaults elsewhere)."""
+        return FilterSettings.from_mapping(self.filter)
 
     @model_validator(mode="after")
     def _consistent(self):

@@ -188,8 +188,8 @@ class GlobalSearch:
     """
 
     def __init__(self, likelihood: ContactLikelihood, prior: BoxPrior, *,
-                 resolution=DEFAULT_RESOLUTION, epsilon: float = 0.0, batch: int = 128,
-                 max_nodes: int = 2_000_000, mode_margin: float = 30.0,
+                 resolution=DEFAULT_RESOLUTION, epsilon: float = 0.01, batch: int = 128,
+                 max_nodes: int = 400_000, mode_margin: float = 30.0,
                  mode_separation=(0.05, 0.1), max_modes: int = 8, lattice: float = 0.004,
                  backend: str = "auto"):
         if not isinstance(likelihood.model, GridModel):
@@ -329,7 +329,8 @@ class GlobalSearch:
         while state.open_bound.size and state.open_bound.max() > state.best + self.epsilon:
             if state.nodes >= self.max_nodes:
                 break
-            nodes = state.pop(self.batch, self.epsilon)
+            # Pop more at once from a large open set: each pop costs a pass over it.
+            nodes = state.pop(max(self.batch, state.open_bound.size // 8), self.epsilon)
             leaf = (nodes[:, 0] == 0) & (nodes[:, 1] == 0)
             self._score_leaves(state, nodes[leaf], g, xbar, pts, y, c)
             nodes = nodes[~leaf]

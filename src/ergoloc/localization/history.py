@@ -18,6 +18,15 @@ number (up to rounding).  The approximation moves each reading by at most
 ``cell_size / sqrt(2)``; it is exact for ``cell_size = 0``, which only
 merges readings at identical positions.
 
+**Decorrelation.**  Readings taken again and again at one spot (a robot
+that dwells, or crawls along an edge) are not independent draws of
+``p(y | s)``: the learned model's error there is one error, and a product of
+hundreds of identical factors lets one spot outweigh the rest of the
+history.  With ``decorrelation = l`` only the first reading of each value in
+each square cell of side ``l`` counts; the others are dropped (reported as
+not counted).  The history then grows with the area explored, not with
+time, and one spot weighs at most two readings (a contact and a free one).
+
 Recommended import::
 
     from ergoloc.localization.history import MeasurementHistory
@@ -36,12 +45,19 @@ class MeasurementHistory:
     cell_size : float
         Side of the square cells readings are snapped to, in W's length
         units; ``0`` keeps exact positions (merging exact duplicates only).
+    decorrelation : float, optional
+        Side of the cells in which only the first reading of each value
+        counts (> 0); default: every reading counts.
     """
 
-    def __init__(self, cell_size: float):
+    def __init__(self, cell_size: float, decorrelation: float | None = None):
         if not (np.isfinite(cell_size) and cell_size >= 0.0):
             raise ValueError(f"cell_size: must be a finite number >= 0, got {cell_size}")
+        if decorrelation is not None and not (np.isfinite(decorrelation) and decorrelation > 0):
+            raise ValueError(f"decorrelation: must be a finite number > 0, got {decorrelation}")
         self.cell_size = float(cell_size)
+        self.decorrelation = None if decorrelation is None else float(decorrelation)
+        self._seen: set[tuple] = set()
         self._index: dict[tuple, int] = {}
         self._points = np.empty((16, 2))
         self._readings = np.empty(16, dtype=bool)
@@ -92,7 +108,11 @@ class MeasurementHistory:
         self._counts = np.concatenate([self._counts, np.empty(new - cap, dtype=np.int64)])
 
     def add(self, points, readings) -> np.ndarray:
-        """Append readings; return their snapped positions.
+        """Append readings; return their snapped positions (see :meth:`add_counted`)."""
+        return self.add_counted(points, readings)[0]
+
+    def add_counted(self, points, readings) -> tuple[np.ndarray, np.ndarray]:
+        """Append readings; return their snapped positions and which of them count.
 
         Parameters
         ----------
@@ -102,8 +122,10 @@ class MeasurementHistory:
 
         Returns
         -------
-        ndarray, shape (N, 2)
+        snapped : ndarray, shape (N, 2)
             The positions the readings were stored at.
+        counted : ndarray of bool, shape (N,)
+            False for readings dropped by the decorrelation.
         """
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
@@ -111,8 +133,10 @@ class MeasurementHistory:
         y = np.asarray(readings, dtype=bool)
         snapped = self.snap(pts)
         keys = np.floor(pts / self.cell_size).astype(np.int64) if self.cell_size else snapped
-        self._grow(self._size + pts.shape[0])
-        for key_xy, point, reading in zip(keys.tolist(), snapped, y.tolist(), strict=True):
+        counted = self._decorrelate(pts, y)
+        self._grow(self._size + int(counted.sum()))
+        for key_xy, point, reading in zip(keys[counted].tolist(), snapped[counted],
+                                          y[counted].tolist(), strict=True):
             key = (key_xy[0], key_xy[1], reading)
             k = self._index.get(key)
             if k is None:
@@ -124,4 +148,17 @@ class MeasurementHistory:
                 self._size += 1
             self._counts[k] += 1
         self.n_readings += pts.shape[0]
-        return snapped
+        return snapped, counted
+
+    def _decorrelate(self, points: np.ndarray, readings: np.ndarray) -> np.ndarray:
+        """Whether each reading is the first of its value in its decorrelation cell."""
+        if self.decorrelation is None:
+            return np.ones(len(points), dtype=bool)
+        cells = np.floor(points / self.decorrelation).astype(np.int64).tolist()
+        out = np.zeros(len(points), dtype=bool)
+        for i, (cell, reading) in enumerate(zip(cells, readings.tolist(), strict=True)):
+            key = (cell[0], cell[1], reading)
+            if key not in self._seen:
+                self._seen.add(key)
+                out[i] = True
+        return out

@@ -1,82 +1,36 @@
 """SE(2) particle filter for a static environment pose (paper Sec. VI-B, Eq. 9).
 
-The belief over ``theta = (t_x, t_y, phi)`` (convention of
-:mod:`ergoloc.world.transform`) is a set of particles with log-weights.
-Each batch of readings multiplies the weights by ``p(y | theta, x)``
-(:class:`~ergoloc.localization.likelihood.ContactLikelihood`), the Bayes
-update of paper Eq. 9 starting from a uniform prior over a box
-(:class:`~ergoloc.localization.prior.BoxPrior`).  Because theta is static,
-the target after ``n`` readings is known in closed form,
+The belief over ``theta = (t_x, t_y, phi)`` is a set of particles with
+log-weights.  theta is static, so after ``n`` readings the target is known
+in closed form, ``pi_n(theta) ∝ p_0(theta) exp(L_n(theta))`` with ``L_n``
+the history log-likelihood (:class:`~ergoloc.localization.likelihood.ContactLikelihood`),
+and every particle carries its ``L_n``.  The history is stored compactly
+and decorrelated (:class:`~ergoloc.localization.history.MeasurementHistory`):
+readings repeated in one cell of W count once.
 
-    pi_n(theta) ∝ p_0(theta) exp(L_n(theta)),   L_n = sum of all reading log-likelihoods,
+This class only orchestrates; the prior is
+:func:`~ergoloc.localization.prior.filter_prior`, the moves are the kernels
+of :mod:`ergoloc.localization.moves`, every setting is a field of
+:class:`~ergoloc.localization.filter_settings.FilterSettings`.  One
+:meth:`ParticleFilter.update`:
 
-and every particle carries its ``L_n``; the history itself is stored
-compactly (:class:`~ergoloc.localization.history.MeasurementHistory`).
+1. **Weight** by the readings that are new to the history.
+2. **Collapse check.**  If a new reading is at the clip floor under every
+   particle, or no weight is finite, the set contradicts the data:
+   **recovery** (the recovery kernel as importance sampler when no weight is
+   finite, else as independence proposal), then resample and random walk.
+3. Otherwise **resample** systematically when ``ESS < resample_threshold P``,
+   **contact-set moves** after a contact, **random-walk** sweeps after a
+   resample (as many of ``mh_steps`` as fit in ``mh_budget`` evaluations).
+4. **Global moves** on their schedule: at ``global_first`` contacts and every
+   doubling, every ``global_period`` readings, and whenever the best
+   particle's ``L_n`` falls ``global_margin`` nats below that of the last
+   search's optimum (tracked on the new readings), the certified global
+   search runs and ``global_sweeps`` independence sweeps propose its modes.
 
-Steps of :meth:`ParticleFilter.update`:
-
-1. **Weight** by the new readings (log-weights, shifted so the largest is 0).
-2. **Collapse check.**  If some new reading has probability at the clip floor
-   ``eps`` under *every* particle, or no particle has a finite weight, the
-   particle set contradicts the data: **recovery** (below) replaces steps 3-5.
-3. **Resample** systematically when ``ESS < resample_threshold * P``.
-4. **Contact-set moves** (after a reading ``y = 1``, Koval et al.'s manifold
-   idea): a random ``proposal_fraction`` of the particles each propose a
-   pose on the contact set of the latest contact point ``s_W``
-   (:class:`~ergoloc.localization.proposals.ContactProposal`), with the
-   angle either uniform on the prior arc or ``phi + N(0, sigma_phi^2)``
-   around the particle's own angle (probability 1/2 each; ``sigma_phi`` the
-   particle spread, floored).  Both angle kernels are symmetric or
-   independent of the current pose, so the Metropolis-Hastings acceptance
-   probability is
-
-       min(1, [pi_n(theta') q_s(g(theta)^{-1} s_W)] / [pi_n(theta) q_s(g(theta')^{-1} s_W)]).
-
-   These moves leave ``pi_n`` invariant, so weights are left untouched: no
-   ad-hoc re-weighting is needed and a false-positive contact cannot drag
-   the belief (proposals that contradict the history are rejected).
-5. **Resample-move** (Gilks & Berzuini) after a resample: up to
-   ``mh_steps`` random-walk Metropolis-Hastings sweeps over all particles,
-   proposal ``N(0, s^2 Sigma + diag(floor^2))`` with ``Sigma`` the particle
-   covariance (so the step shrinks as the belief concentrates, down to
-   ``jitter_floor``) and ``s`` adapted towards an acceptance rate of
-   0.15-0.45; acceptance ``min(1, pi_n(theta') / pi_n(theta))`` uses the
-   whole history.  The sweeps are bounded: as many of the ``mh_steps`` as fit
-   in ``mh_budget`` (particle, history entry) likelihood evaluations, but at
-   least one (unless ``mh_steps = 0``).
-
-6. **Global moves** when the number of contact readings reaches 8, 16,
-   32, ... (doubling): ``global_sweeps`` independence Metropolis-Hastings
-   sweeps over all particles with proposals from the contact likelihood
-   scored on a grid over the whole prior box
-   (:class:`~ergoloc.localization.pose_grid.PoseGridProposal`), acceptance
-   ``min(1, [pi_n(theta') q(theta)] / [pi_n(theta) q(theta')])``.  They let
-   particles settled on a wrong mode (a layout turned onto itself, say)
-   jump to a better one far away that no local move reaches.
-
-Every Metropolis-Hastings move here uses delayed acceptance (Christen &
-Fox, 2005): a proposal is first screened with the likelihood of the contact
-readings only (``L_n = L_contact + L_free``; contacts are sparse, so this is
-cheap), and only survivors pay for the free-space readings, with acceptance
-``min(1, exp(L_free(theta') - L_free(theta)))``.  The two-stage product still
-satisfies detailed balance for ``pi_n``, so the target is unchanged; each
-particle caches both parts.
-
-**Recovery.**  ``P`` candidates are drawn from the mixture
-``m = (1 - f) p_0 + f q`` (``f = proposal_fraction``, ``q`` the contact
-proposal of the latest contact in the history with uniform angle; ``f = 0``
-before any contact), whose density is known, and each gets the importance
-weight ``w = p_0 exp(L_n) / m``.  If no current particle has a finite
-weight the candidates replace the set with these weights.  Otherwise the set
-is (resampled if needed and) moved by one independence Metropolis-Hastings
-sweep, particle ``i`` proposing candidate ``i`` with acceptance
-``min(1, w(candidate) / w(current))`` (delayed as above), so a good current
-particle is never thrown away for a worse candidate; the random-walk sweeps
-of step 5 follow.  ``diagnostics()["collapse_recoveries"]`` counts
-recoveries and ``recovery_acceptance`` the share of candidates taken.  With
-``false_positive > eps`` no contact reading is ever at the floor (likewise
-``false_negative`` for free readings), so such readings trigger recovery
-only through non-finite weights (a model returning NaN).
+Every move is a Metropolis-Hastings step with delayed acceptance (Christen &
+Fox, 2005): screened with the contact part of ``L_n`` (sparse, cheap), then
+the free part, so ``pi_n`` stays invariant and weights are untouched.
 
 Recommended import::
 
@@ -87,240 +41,158 @@ from __future__ import annotations
 
 import numpy as np
 
-from ergoloc.localization.estimate import weighted_estimate
+from ergoloc.localization.filter_settings import FilterSettings
+from ergoloc.localization.global_search import GlobalSearch
 from ergoloc.localization.history import MeasurementHistory
 from ergoloc.localization.likelihood import ContactLikelihood, as_readings
-from ergoloc.localization.pose_grid import PoseGridProposal
-from ergoloc.localization.prior import BoxPrior, ContainedPrior, environment_support
-from ergoloc.localization.proposals import ContactProposal
-from ergoloc.localization.resampling import (
-    effective_sample_size,
-    normalize_log_weights,
-    systematic_resample,
+from ergoloc.localization.moves import (
+    ContactSetMove,
+    GlobalMove,
+    Move,
+    MoveContext,
+    ParticleState,
+    RandomWalkMove,
+    RecoveryMove,
 )
-from ergoloc.world.transform import wrap_angle
-
-_SCALE_RANGE = (0.05, 3.0)
-_TARGET_ACCEPTANCE = (0.15, 0.45)
-#: Contact count of the first global move; the next ones double it.
-_FIRST_GLOBAL = 8
-#: Translation cells of the global grid per model cell, and their bounds per axis.
-_GLOBAL_CELL_FACTOR = 2.0
-_GLOBAL_CELLS = (4, 48)
-#: Angle cells of the global grid over the whole circle.
-_GLOBAL_ANGLES = 64
+from ergoloc.localization.prior import filter_prior, model_cell
+from ergoloc.localization.proposals import ContactProposal
+from ergoloc.localization.resampling import effective_sample_size, systematic_resample
+from ergoloc.models import GridModel
 
 
-def _model_cell(model) -> float:
-    """Largest cell width of the model's ``values`` grid (domain units)."""
-    return float(np.max((np.asarray(model.upper) - np.asarray(model.lower))
-                        / np.asarray(np.shape(model.values)[::-1])))
-
-
-def _global_grid(prior: BoxPrior, model) -> tuple[int, int, int]:
-    """Default cells ``(n_x, n_y, n_phi)`` of the global proposal grid."""
-    cell = _GLOBAL_CELL_FACTOR * _model_cell(model)
-    n_xy = [int(np.clip(np.ceil((prior.upper[d] - prior.lower[d]) / cell), *_GLOBAL_CELLS))
-            for d in range(2)]
-    n_phi = max(1, int(np.ceil(_GLOBAL_ANGLES * prior.angle_width / (2.0 * np.pi) - 1e-9)))
-    return n_xy[0], n_xy[1], n_phi
-
-
-def _make_prior(model, prior_lower, prior_upper, search_box, support_level: float) -> BoxPrior:
-    """The box prior, restricted to poses keeping the model's environment in W if asked."""
-    if search_box is None:
-        return BoxPrior(prior_lower, prior_upper)
-    values = getattr(model, "values", None)
-    if values is None:
-        raise ValueError("search_box: needs a model with a p grid ('values')")
-    points, weights = environment_support(values, model.lower, model.upper, support_level)
-    if points.shape[0] == 0:
-        return BoxPrior(prior_lower, prior_upper)
-    lo, hi = search_box
-    return ContainedPrior(prior_lower, prior_upper, points, weights, model.centre, lo, hi,
-                          margin=_model_cell(model))
+def _history(model, cfg: FilterSettings) -> MeasurementHistory:
+    """The filter's history with the settings' cell and decorrelation (defaults from the model)."""
+    extent = float(np.min(np.asarray(model.upper) - np.asarray(model.lower)))
+    cell = extent / 400 if cfg.history_cell is None else cfg.history_cell
+    decorrelation = cfg.decorrelation
+    if decorrelation == "model":
+        decorrelation = model_cell(model) if hasattr(model, "values") else extent / 64
+    return MeasurementHistory(cell, decorrelation)
 
 
 class ParticleFilter:
-    """Particle filter over theta = (t_x, t_y, phi) with resample-move and contact proposals.
+    """Particle filter over theta = (t_x, t_y, phi) made of interchangeable move kernels.
 
     Parameters
     ----------
     likelihood : ContactLikelihood
-        Reading likelihood of the frozen model.
     prior_lower, prior_upper : array_like, shape (3,)
-        Uniform prior box; the angle range may be the whole circle
-        (``upper[2] - lower[2] = 2 pi``).
+        Uniform prior box; the angle range may be the whole circle.
     n_particles : int
         Number of particles P >= 2.
     rng : numpy.random.Generator
         Source of all randomness.
-    resample_threshold : float
-        Resample when ESS < ``resample_threshold * P``; in (0, 1].
-    proposal_fraction : float
-        Fraction of particles given a contact-set move per contact batch, and
-        the contact share of recovery candidates; in [0, 1].  Contact moves
-        need the model's ``values`` grid; without it they are disabled.
-    mh_steps : int
-        Random-walk Metropolis-Hastings sweeps after a resample (>= 0).
-    jitter_scale : float
-        Initial multiplier ``s`` of the particle covariance in the random-walk
-        proposal (> 0); adapted within ``[0.05, 3]`` from the acceptance rate.
-    jitter_floor : array_like, shape (3,), optional
-        Smallest random-walk standard deviation per axis (> 0); default
-        ``1e-3`` times the prior box widths.
-    history_cell : float, optional
-        Cell size of the compact history in W's length units (>= 0, 0 keeps
-        exact positions); default 1/400 of the model domain's shorter side.
-    mh_budget : int
-        Most (particle, history entry) likelihood evaluations spent on
-        random-walk sweeps per resample (>= 1); at least one sweep is made
-        when ``mh_steps >= 1``.
     search_box : tuple of array_like, optional
         ``(lower, upper)`` of W: restrict the prior to poses that keep the
         model's environment inside it (needs the model's ``values``).
-    support_level : float
-        In (0, 1]: cells with ``p`` above the background by this share of the
-        model's contrast make the environment that must stay in W
-        (:func:`~ergoloc.localization.prior.environment_support`).
-    global_sweeps : int
-        Independence sweeps per global move (>= 0; 0 disables them).  Global
-        moves need the model's ``values`` grid (for the default grid).
-    global_grid : tuple of int, optional
-        Cells ``(n_x, n_y, n_phi)`` of the global proposal; default two model
-        cells per translation cell (4 to 48 per axis) and 64 angles per turn.
+    settings : FilterSettings, optional
+    **overrides
+        Fields of :class:`FilterSettings` (e.g. ``mh_steps=0``).
     """
 
     def __init__(self, likelihood: ContactLikelihood, prior_lower, prior_upper,
-                 n_particles: int = 1000, *, rng: np.random.Generator,
-                 resample_threshold: float = 0.5, proposal_fraction: float = 0.3,
-                 mh_steps: int = 3, jitter_scale: float = 0.5, jitter_floor=None,
-                 history_cell: float | None = None, mh_budget: int = 3_000_000,
-                 search_box=None, support_level: float = 0.5, global_sweeps: int = 3,
-                 global_grid=None):
+                 n_particles: int = 1000, *, rng: np.random.Generator, search_box=None,
+                 settings: FilterSettings | None = None, **overrides):
         if not isinstance(likelihood, ContactLikelihood):
             raise ValueError("likelihood: must be a ContactLikelihood")
         if not isinstance(rng, np.random.Generator):
             raise ValueError("rng: must be a numpy.random.Generator")
-        if int(n_particles) < 2:
-            raise ValueError(f"n_particles: must be >= 2, got {n_particles}")
-        if not 0.0 < resample_threshold <= 1.0:
-            raise ValueError(f"resample_threshold: must be in (0, 1], got {resample_threshold}")
-        if not 0.0 <= proposal_fraction <= 1.0:
-            raise ValueError(f"proposal_fraction: must be in [0, 1], got {proposal_fraction}")
-        if int(mh_steps) < 0:
-            raise ValueError(f"mh_steps: must be >= 0, got {mh_steps}")
-        if not jitter_scale > 0:
-            raise ValueError(f"jitter_scale: must be > 0, got {jitter_scale}")
-        if int(mh_budget) < 1:
-            raise ValueError(f"mh_budget: must be >= 1, got {mh_budget}")
-        if not 0.0 < support_level <= 1.0:
-            raise ValueError(f"support_level: must be in (0, 1], got {support_level}")
-        if int(global_sweeps) < 0:
-            raise ValueError(f"global_sweeps: must be >= 0, got {global_sweeps}")
-        if global_grid is not None and (np.shape(global_grid) != (3,)
-                                        or min(int(n) for n in global_grid) < 1):
-            raise ValueError(f"global_grid: must be 3 cell counts >= 1, got {global_grid!r}")
+        if int(n_particles) != n_particles or n_particles < 2:
+            raise ValueError(f"n_particles: must be an integer >= 2, got {n_particles}")
+        base = FilterSettings() if settings is None else settings
+        self.settings = cfg = FilterSettings.from_mapping(
+            {**{k: getattr(base, k) for k in base.__dataclass_fields__}, **overrides})
         self.likelihood = likelihood
-        self.prior = _make_prior(likelihood.model, prior_lower, prior_upper, search_box,
-                                 support_level)
+        model = likelihood.model
+        self.prior = filter_prior(model, prior_lower, prior_upper, search_box, cfg.support_level)
         self.rng = rng
         self.n_particles = int(n_particles)
-        self.resample_threshold = float(resample_threshold)
-        self.proposal_fraction = float(proposal_fraction)
-        self.mh_steps = int(mh_steps)
-        self.mh_budget = int(mh_budget)
-        widths = self.prior.upper - self.prior.lower
-        widths[2] = self.prior.angle_width
-        floor = 1e-3 * widths if jitter_floor is None else np.asarray(jitter_floor, dtype=float)
-        if floor.shape != (3,) or not np.all(floor > 0):
-            raise ValueError(f"jitter_floor: must be 3 positive numbers, got {floor.tolist()}")
+        widths = np.r_[self.prior.upper[:2] - self.prior.lower[:2], self.prior.angle_width]
+        floor = 1e-3 * widths if cfg.jitter_floor is None else np.asarray(cfg.jitter_floor)
         self.jitter_floor = floor
-        model = likelihood.model
-        if history_cell is None:
-            history_cell = float(np.min(np.asarray(model.upper) - np.asarray(model.lower))) / 400
-        self._history = MeasurementHistory(history_cell)
-        self._proposal = (ContactProposal(model, self.prior)
-                          if getattr(model, "values", None) is not None else None)
-        self.global_sweeps = int(global_sweeps)
-        self._global = None
-        if self.global_sweeps and (global_grid is not None
-                                   or getattr(model, "values", None) is not None):
-            grid = _global_grid(self.prior, model) if global_grid is None else global_grid
-            self._global = PoseGridProposal(self.prior, grid)
+        self._context = MoveContext(self.prior, _history(model, cfg))
+        contact = ContactProposal(model, self.prior) if hasattr(model, "values") else None
+        self.moves = {"random_walk": RandomWalkMove(floor, cfg.jitter_scale),
+                      "recovery": RecoveryMove(self.prior, contact, cfg.proposal_fraction)}
+        if contact is not None:
+            self.moves["contact_set"] = ContactSetMove(contact, cfg.proposal_fraction, floor[2])
+        if cfg.global_sweeps and isinstance(model, GridModel):
+            search = GlobalSearch(likelihood, self.prior, resolution=cfg.global_resolution)
+            self.moves["global"] = GlobalMove(search, cfg.global_std, cfg.global_prior_share)
+        self.state = ParticleState(self.prior.sample(self.n_particles, rng),
+                                   np.zeros(self.n_particles), np.zeros(self.n_particles),
+                                   np.zeros(self.n_particles))
+        self._counts = dict(updates=0, resamples=0, collapse_recoveries=0)
         self._n_contacts = 0
-        self._next_global = _FIRST_GLOBAL
-        self._particles = self.prior.sample(self.n_particles, rng)
-        self._log_w = np.zeros(self.n_particles)
-        self._ll_contact = np.zeros(self.n_particles)
-        self._ll_free = np.zeros(self.n_particles)
-        self._last_contact: np.ndarray | None = None
-        self._rw_scale = float(jitter_scale)
-        self._counts = dict(updates=0, resamples=0, collapse_recoveries=0, rw_proposed=0,
-                            rw_accepted=0, contact_proposed=0, contact_accepted=0,
-                            recovery_proposed=0, recovery_accepted=0, global_moves=0,
-                            global_proposed=0, global_accepted=0)
-        self._last_rw_acceptance = float("nan")
+        self._next_global = cfg.global_first
+        self._last_search_readings = 0
+        self._optimum: np.ndarray | None = None
+        self._optimum_ll = -np.inf
 
     # ------------------------------------------------------------------ state
     @property
     def particles(self) -> np.ndarray:
         """Particles ``(t_x, t_y, phi)``, shape (P, 3) (a copy)."""
-        return self._particles.copy()
+        return self.state.particles.copy()
 
     @property
     def log_weights(self) -> np.ndarray:
         """Unnormalized log-weights, shape (P,), largest 0 (``-inf`` = zero weight)."""
-        return self._log_w.copy()
+        return self.state.log_w.copy()
 
     @property
     def weights(self) -> np.ndarray:
         """Normalized weights, shape (P,)."""
-        return normalize_log_weights(self._log_w)
+        return self.state.weights
 
     @property
     def ess(self) -> float:
         """Effective sample size ``1 / sum w_i^2``."""
-        return effective_sample_size(self._log_w)
+        return effective_sample_size(self.state.log_w)
 
     @property
     def history(self) -> MeasurementHistory:
         """The compact reading history."""
-        return self._history
+        return self._context.history
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray]:
-        """Weighted mean pose (circular mean angle) and covariance.
-
-        Returns
-        -------
-        theta : ndarray, shape (3,)
-        cov : ndarray, shape (3, 3)
-            Angle deviations wrapped to ``[-pi, pi)``.
-        """
-        return weighted_estimate(self._particles, self.weights)
+        """Weighted mean pose (circular mean angle) and covariance, shapes (3,), (3, 3)."""
+        return self.state.estimate()
 
     def best_particle(self) -> np.ndarray:
-        """The particle of highest posterior ``p_0 exp(L_n)``, shape (3,)."""
-        return self._particles[int(np.argmax(self._hist_ll))].copy()
+        """The particle of highest ``L_n``, shape (3,)."""
+        return self.state.particles[int(np.argmax(self.state.log_likelihood))].copy()
 
     def history_log_likelihood(self, theta, readings: bool | None = None) -> np.ndarray:
-        """``L_n(theta)``: log-likelihood of the stored history.
+        """``L_n(theta)`` over the stored history (only contacts or free readings if asked).
 
         Parameters
         ----------
         theta : array_like, shape (P, 3)
         readings : bool, optional
-            Only the history entries with this reading (``True``: contacts);
-            default all.
 
         Returns
         -------
         ndarray, shape (P,)
         """
-        h = self._history
+        h = self.history
         keep = slice(None) if readings is None else h.readings == readings
         return self.likelihood.log_likelihood(theta, h.points[keep], h.readings[keep],
                                               h.counts[keep])
+
+    def global_optimum(self):
+        """Run the certified global search on the whole history now.
+
+        Returns
+        -------
+        SearchResult or None
+            None without a global kernel or before any reading.
+        """
+        move = self.moves.get("global")
+        if move is None or len(self.history) == 0:
+            return None
+        h = self.history
+        return move.search.search(h.points, h.readings, h.counts)
 
     def diagnostics(self) -> dict:
         """Filter health, to tell a search failure from a model error.
@@ -330,39 +202,32 @@ class ParticleFilter:
         dict
             ``ess``, ``n_particles``, ``updates``, ``n_readings``,
             ``history_size``, ``resamples``, ``collapse_recoveries``,
-            ``mh_proposed`` and ``mh_acceptance`` (random-walk moves, over the
-            run), ``mh_last_acceptance``,
+            ``moves`` (per kernel: ``proposed``, ``accepted``, ``acceptance``),
+            ``mh_proposed``, ``mh_acceptance``, ``mh_last_acceptance``,
             ``rw_scale``, ``contact_proposed``, ``contact_acceptance``,
-            ``recovery_acceptance``, ``global_moves``, ``global_acceptance``,
-            ``n_invalid`` (particles with non-finite
-            history log-likelihood), ``history_ll_estimate`` (of the mean
-            pose), ``history_ll_best`` (best particle) and ``best_particle``.
-            A true pose whose ``history_log_likelihood`` is far above
-            ``history_ll_best`` means a search failure; one far below means a
-            model error.
+            ``recovery_acceptance``, ``global_moves`` (searches run),
+            ``global_acceptance``, ``n_invalid`` (particles with non-finite
+            ``L_n``), ``history_ll_estimate`` (of the mean pose),
+            ``history_ll_best`` (best particle) and ``best_particle``.
         """
-        c = self._counts
         theta, _ = self.estimate()
-
-        def rate(acc, prop):
-            return acc / prop if prop else float("nan")
-
-        best = self.best_particle()
+        stats = {name: move.statistics() for name, move in self.moves.items()}
+        nan = {"proposed": 0, "acceptance": float("nan")}
+        rw = self.moves["random_walk"]
         return dict(
-            ess=self.ess, n_particles=self.n_particles, updates=c["updates"],
-            n_readings=self._history.n_readings, history_size=len(self._history),
-            resamples=c["resamples"], collapse_recoveries=c["collapse_recoveries"],
-            mh_proposed=c["rw_proposed"], mh_acceptance=rate(c["rw_accepted"], c["rw_proposed"]),
-            mh_last_acceptance=self._last_rw_acceptance, rw_scale=self._rw_scale,
-            contact_proposed=c["contact_proposed"],
-            contact_acceptance=rate(c["contact_accepted"], c["contact_proposed"]),
-            recovery_acceptance=rate(c["recovery_accepted"], c["recovery_proposed"]),
-            global_moves=c["global_moves"],
-            global_acceptance=rate(c["global_accepted"], c["global_proposed"]),
-            n_invalid=int(np.sum(~np.isfinite(self._hist_ll))),
+            ess=self.ess, n_particles=self.n_particles, **self._counts,
+            n_readings=self.history.n_readings, history_size=len(self.history), moves=stats,
+            mh_proposed=rw.proposed, mh_acceptance=rw.acceptance,
+            mh_last_acceptance=rw.last_acceptance, rw_scale=rw.scale,
+            contact_proposed=stats.get("contact_set", nan)["proposed"],
+            contact_acceptance=stats.get("contact_set", nan)["acceptance"],
+            recovery_acceptance=stats["recovery"]["acceptance"],
+            global_moves=getattr(self.moves.get("global"), "searches", 0),
+            global_acceptance=stats.get("global", nan)["acceptance"],
+            n_invalid=int(np.sum(~np.isfinite(self.state.log_likelihood))),
             history_ll_estimate=float(self.history_log_likelihood(theta[None])[0]),
-            history_ll_best=float(np.max(self._hist_ll)), best_particle=best.tolist(),
-        )
+            history_ll_best=float(np.max(self.state.log_likelihood)),
+            best_particle=self.best_particle().tolist())
 
     # ----------------------------------------------------------------- update
     def update(self, points, readings) -> None:
@@ -381,43 +246,44 @@ class ParticleFilter:
         if pts.shape[0] == 0:
             return
         self._counts["updates"] += 1
-        snapped = self._history.add(pts, y)
-        log_p = self.likelihood.log_prob(self._particles, snapped, y)
-        inc_contact = np.sum(log_p[:, y], axis=1)
-        inc_free = np.sum(log_p[:, ~y], axis=1)
-        bad = ~np.isfinite(inc_contact + inc_free)
-        inc_contact[bad] = inc_free[bad] = -np.inf
-        self._ll_contact += inc_contact
-        self._ll_free += inc_free
-        self._log_w += inc_contact + inc_free
+        snapped, new = self.history.add_counted(pts, y)
         if np.any(y):
-            self._last_contact = snapped[np.flatnonzero(y)[-1]]
+            self._context.last_contact = snapped[np.flatnonzero(y)[-1]]
         self._n_contacts += int(np.sum(y))
-        valid_p = np.where(np.isnan(log_p), -np.inf, log_p)
-        contradicted = bool(np.any(np.max(valid_p, axis=0) <= self.likelihood.log_floor + 1e-9))
-        if contradicted or not np.any(np.isfinite(self._log_w)):
+        contradicted = self._weight(snapped[new], y[new])
+        st = self.state
+        if contradicted or not np.any(np.isfinite(st.log_w)):
             self._recover()
         else:
-            self._log_w -= np.max(self._log_w)
+            st.log_w -= np.max(st.log_w)
             resampled = self._maybe_resample()
             if np.any(y):
-                self._contact_moves(self._last_contact)
+                self._run("contact_set")
             if resampled:
-                self._random_walk_moves()
-        if self._global is not None and self._n_contacts >= self._next_global:
-            while self._next_global <= self._n_contacts:
-                self._next_global *= 2
-            self._global_moves()
+                self._random_walk()
+        if self._global_due():
+            self._global()
 
     # -------------------------------------------------------------- internals
-    @property
-    def _hist_ll(self) -> np.ndarray:
-        """Cached ``L_n`` of every particle, shape (P,)."""
-        return self._ll_contact + self._ll_free
+    def _weight(self, points: np.ndarray, y: np.ndarray) -> bool:
+        """Add the readings' log-likelihoods; whether one is at the floor for every particle."""
+        st = self.state
+        log_p = self.likelihood.log_prob(st.particles, points, y)
+        inc_contact, inc_free = np.sum(log_p[:, y], axis=1), np.sum(log_p[:, ~y], axis=1)
+        bad = ~np.isfinite(inc_contact + inc_free)
+        inc_contact[bad] = inc_free[bad] = -np.inf
+        st.ll_contact += inc_contact
+        st.ll_free += inc_free
+        st.log_w += inc_contact + inc_free
+        if self._optimum is not None:
+            self._optimum_ll += float(self.likelihood.log_likelihood(self._optimum[None],
+                                                                     points, y)[0])
+        valid = np.where(np.isnan(log_p), -np.inf, log_p)
+        return bool(points.shape[0] and np.any(np.max(valid, axis=0)
+                                               <= self.likelihood.log_floor + 1e-9))
 
     def _target(self, theta: np.ndarray, readings: bool, where=None) -> np.ndarray:
-        """Contact (``readings=True``) or free-space part of ``L_n``; ``-inf`` outside the
-        prior box or where ``where`` is False; shape (M,)."""
+        """Contact or free part of ``L_n``, ``-inf`` outside the prior or where not ``where``."""
         out = np.full(theta.shape[0], -np.inf)
         keep = self.prior.contains(theta)
         if where is not None:
@@ -428,132 +294,86 @@ class ParticleFilter:
         return out
 
     def _maybe_resample(self) -> bool:
-        if self.ess >= self.resample_threshold * self.n_particles:
+        if self.ess >= self.settings.resample_threshold * self.n_particles:
             return False
-        idx = systematic_resample(self.weights, self.rng)
-        self._particles = self._particles[idx]
-        self._ll_contact = self._ll_contact[idx]
-        self._ll_free = self._ll_free[idx]
-        self._log_w = np.zeros(self.n_particles)
+        self.state.take(systematic_resample(self.weights, self.rng))
         self._counts["resamples"] += 1
         return True
 
     def _metropolis(self, idx: np.ndarray, proposal: np.ndarray,
                     log_ratio: np.ndarray) -> np.ndarray:
-        """Delayed-acceptance Metropolis-Hastings move of particles ``idx`` to ``proposal``.
-
-        Stage 1 screens with the contact part of the history only (cheap: contacts
-        are sparse), ``min(1, exp(dL_contact + log_ratio))``; survivors pass stage
-        2 with ``min(1, exp(dL_free))``.  The product is a valid acceptance for the
-        full target (Christen & Fox, 2005).  Returns the accepted mask.
-        """
+        """Delayed-acceptance Metropolis-Hastings step; returns the accepted mask."""
+        st = self.state
         u1, u2 = np.log(self.rng.random((2, idx.size)))
         contact = self._target(proposal, True)
         with np.errstate(invalid="ignore"):
-            stage1 = u1 < contact - self._ll_contact[idx] + log_ratio
+            stage1 = u1 < contact - st.ll_contact[idx] + log_ratio
         free = self._target(proposal, False, where=stage1)
         with np.errstate(invalid="ignore"):
-            accept = stage1 & (u2 < free - self._ll_free[idx])
+            accept = stage1 & (u2 < free - st.ll_free[idx])
         moved = idx[accept]
-        self._particles[moved] = proposal[accept]
-        self._ll_contact[moved] = contact[accept]
-        self._ll_free[moved] = free[accept]
+        st.particles[moved] = proposal[accept]
+        st.ll_contact[moved] = contact[accept]
+        st.ll_free[moved] = free[accept]
         return accept
 
-    def _angle_spread(self) -> float:
-        _, cov = self.estimate()
-        return float(np.clip(np.sqrt(max(cov[2, 2], 0.0)), self.jitter_floor[2], np.pi))
+    def _run(self, name: str) -> bool:
+        """Calibrate the kernel and make one move with it; whether it proposed."""
+        move: Move | None = self.moves.get(name)
+        if move is None or not move.calibrate(self.state, self._context, self.rng):
+            return False
+        idx, proposal, log_ratio = move.propose(self.state, self.rng)
+        move.record(self._metropolis(idx, proposal, log_ratio))
+        return True
 
-    def _contact_moves(self, contact: np.ndarray) -> None:
-        if self._proposal is None or not self._proposal.available:
-            return
-        m = int(round(self.proposal_fraction * self.n_particles))
-        if m == 0:
-            return
-        rng = self.rng
-        idx = rng.choice(self.n_particles, size=m, replace=False)
-        local = rng.random(m) < 0.5
-        phi = np.where(local, self._particles[idx, 2] + self._angle_spread() * rng.normal(size=m),
-                       self.prior.sample_angle(m, rng))
-        proposal, log_q_new = self._proposal.sample(contact, m, rng, phi=wrap_angle(phi))
-        log_q_old = self._proposal.log_point_density(self._particles[idx], contact)
-        accept = self._metropolis(idx, proposal, log_q_old - log_q_new)
-        self._counts["contact_proposed"] += m
-        self._counts["contact_accepted"] += int(np.sum(accept))
+    def _random_walk(self) -> None:
+        cost = self.n_particles * max(len(self.history), 1)
+        for _ in range(min(self.settings.mh_steps, max(1, self.settings.mh_budget // cost))):
+            self._run("random_walk")
 
-    def _random_walk_moves(self) -> None:
-        cost = self.n_particles * max(len(self._history), 1)
-        steps = min(self.mh_steps, max(1, self.mh_budget // cost))
-        idx = np.arange(self.n_particles)
-        for _ in range(steps):
-            _, cov = self.estimate()
-            cov = self._rw_scale ** 2 * cov + np.diag(self.jitter_floor ** 2)
-            chol = np.linalg.cholesky(cov)
-            proposal = self._particles + self.rng.normal(size=(self.n_particles, 3)) @ chol.T
-            proposal[:, 2] = wrap_angle(proposal[:, 2])
-            accept = self._metropolis(idx, proposal, np.zeros(self.n_particles))
-            rate = float(np.mean(accept))
-            self._last_rw_acceptance = rate
-            self._counts["rw_proposed"] += self.n_particles
-            self._counts["rw_accepted"] += int(np.sum(accept))
-            if rate < _TARGET_ACCEPTANCE[0]:
-                self._rw_scale = max(self._rw_scale * 0.7, _SCALE_RANGE[0])
-            elif rate > _TARGET_ACCEPTANCE[1]:
-                self._rw_scale = min(self._rw_scale * 1.4, _SCALE_RANGE[1])
+    def _global_due(self) -> bool:
+        if "global" not in self.moves or self._n_contacts < self.settings.global_first:
+            return False
+        if self._n_contacts >= self._next_global:
+            while self._next_global <= self._n_contacts:
+                self._next_global *= 2
+            return True
+        n = self.history.n_readings
+        if n - self._last_search_readings >= self.settings.global_period:
+            return True
+        return self._optimum_ll - float(np.max(self.state.log_likelihood)) > \
+            self.settings.global_margin
 
-    def _global_moves(self) -> None:
-        """Independence sweeps with the pose-grid proposal; see the module docstring."""
-        h = self._history
-        contact = h.readings
-        self._global.fit(self.likelihood, h.points[contact], h.counts[contact], self.rng)
-        if not self._global.available:
+    def _global(self) -> None:
+        move = self.moves["global"]
+        if not move.calibrate(self.state, self._context, self.rng):
             return
-        self._counts["global_moves"] += 1
+        self._last_search_readings = self.history.n_readings
+        self._optimum = move.result.polished
+        self._optimum_ll = move.result.polished_log_likelihood
         self._maybe_resample()
-        idx = np.arange(self.n_particles)
-        for _ in range(self.global_sweeps):
-            proposal, log_q_new = self._global.sample(self.n_particles, self.rng)
-            log_q_old = self._global.log_density(self._particles)
-            accept = self._metropolis(idx, proposal, log_q_old - log_q_new)
-            self._counts["global_proposed"] += self.n_particles
-            self._counts["global_accepted"] += int(np.sum(accept))
-
-    def _mixture_log_density(self, theta: np.ndarray, share: float) -> np.ndarray:
-        log_m = np.log1p(-share) + self.prior.log_pdf(theta) if share < 1 else np.full(
-            theta.shape[0], -np.inf)
-        if share > 0:
-            log_q = np.log(share) + self._proposal.log_density(theta, self._last_contact)
-            log_m = np.logaddexp(log_m, log_q)
-        return log_m
+        for _ in range(self.settings.global_sweeps):
+            idx, proposal, log_ratio = move.propose(self.state, self.rng)
+            move.record(self._metropolis(idx, proposal, log_ratio))
 
     def _recover(self) -> None:
-        """Search the prior and the contact set again; see the module docstring."""
+        """Search the prior and the contact set again (see the module docstring)."""
         self._counts["collapse_recoveries"] += 1
-        rng, n = self.rng, self.n_particles
-        usable = (self._last_contact is not None and self._proposal is not None
-                  and self._proposal.available)
-        n_contact = int(round(self.proposal_fraction * n)) if usable else 0
-        share = n_contact / n
-        candidates = self.prior.sample(n - n_contact, rng)
-        if n_contact:
-            candidates = np.concatenate(
-                [candidates, self._proposal.sample(self._last_contact, n_contact, rng)[0]])
-        candidates = candidates[rng.permutation(n)]
-        log_m = self._mixture_log_density(candidates, share)
-        if not np.any(np.isfinite(self._log_w)):
-            self._particles = candidates
-            self._ll_contact = self._target(candidates, True)
-            self._ll_free = self._target(candidates, False)
+        st, move = self.state, self.moves["recovery"]
+        move.calibrate(st, self._context, self.rng)
+        if not np.any(np.isfinite(st.log_w)):
+            theta, log_m = move.candidates(self.n_particles, self.rng)
+            st.particles = theta
+            st.ll_contact = self._target(theta, True)
+            st.ll_free = self._target(theta, False)
             with np.errstate(invalid="ignore"):
-                log_iw = self._hist_ll - log_m
+                log_iw = st.log_likelihood - log_m
             log_iw[~np.isfinite(log_iw)] = -np.inf
-            self._log_w = log_iw - np.max(log_iw) if np.any(np.isfinite(log_iw)) else np.zeros(n)
+            st.log_w = (log_iw - np.max(log_iw) if np.any(np.isfinite(log_iw))
+                        else np.zeros(self.n_particles))
         else:
-            self._log_w -= np.max(self._log_w)
+            st.log_w -= np.max(st.log_w)
             self._maybe_resample()
-            log_ratio = self._mixture_log_density(self._particles, share) - log_m
-            accept = self._metropolis(np.arange(n), candidates, log_ratio)
-            self._counts["recovery_proposed"] += n
-            self._counts["recovery_accepted"] += int(np.sum(accept))
+            self._run("recovery")
         self._maybe_resample()
-        self._random_walk_moves()
+        self._random_walk()

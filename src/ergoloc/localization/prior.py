@@ -226,3 +226,36 @@ def environment_support(values, lower, upper, level: float = 0.5, cells: int = 1
     centroid = np.stack([np.bincount(inv, weights=w * pts[:, d], minlength=uniq.size)
                          for d in range(2)], axis=1) / mass[:, None]
     return centroid, mass
+
+
+def model_cell(model) -> float:
+    """Largest cell width of a gridded model's ``values`` (domain units)."""
+    return float(np.max((np.asarray(model.upper) - np.asarray(model.lower))
+                        / np.asarray(np.shape(model.values)[::-1])))
+
+
+def filter_prior(model, prior_lower, prior_upper, search_box=None,
+                 support_level: float = 0.5) -> BoxPrior:
+    """The filter's prior: the box, restricted to poses keeping the environment in W if asked.
+
+    Parameters
+    ----------
+    model : object
+        The frozen model; with ``search_box`` it needs a ``values`` grid.
+    prior_lower, prior_upper : array_like, shape (3,)
+    search_box : tuple of array_like, optional
+        ``(lower, upper)`` of W.
+    support_level : float
+        As in :func:`environment_support`.
+    """
+    if search_box is None:
+        return BoxPrior(prior_lower, prior_upper)
+    values = getattr(model, "values", None)
+    if values is None:
+        raise ValueError("search_box: needs a model with a p grid ('values')")
+    points, weights = environment_support(values, model.lower, model.upper, support_level)
+    if points.shape[0] == 0:
+        return BoxPrior(prior_lower, prior_upper)
+    lo, hi = search_box
+    return ContainedPrior(prior_lower, prior_upper, points, weights, model.centre, lo, hi,
+                          margin=model_cell(model))

@@ -1,0 +1,146 @@
+"""Settings of the particle filter, with their defaults, in one place.
+
+Every tunable of :class:`~ergoloc.localization.particle_filter.ParticleFilter`
+and its move kernels (:mod:`ergoloc.localization.moves`) is a field here;
+scenarios reach them through their ``[localize.filter]`` table, whose keys
+are these field names.
+
+Recommended import::
+
+    from ergoloc.localization.filter_settings import FilterSettings
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class FilterSettings:
+    """Tunables of the particle filter (all optional; defaults in brackets).
+
+    Parameters
+    ----------
+    resample_threshold : float
+        Resample when ``ESS < resample_threshold * P``; in (0, 1] [0.5].
+    proposal_fraction : float
+        Share of particles given a contact-set move per contact batch, and the
+        contact share of recovery candidates; in [0, 1] [0.3].
+    mh_steps : int
+        Random-walk sweeps after a resample (>= 0) [3].
+    jitter_scale : float
+        Initial multiplier of the particle covariance in the random-walk
+        proposal (> 0), adapted within [0.05, 3] [0.5].
+    jitter_floor : tuple of float, optional
+        Smallest random-walk standard deviation per axis (> 0) [1e-3 of the
+        prior box widths].
+    history_cell : float, optional
+        Cell of the compact history (>= 0; 0 keeps exact positions) [1/400 of
+        the model domain's shorter side].
+    decorrelation : float or "model" or None
+        Only the first reading of each value per square cell of this side
+        counts (> 0; ``"model"``: the model's cell width; ``None``: every
+        reading counts) ["model"].
+    mh_budget : int
+        Most (particle, history entry) evaluations per random-walk phase
+        (>= 1) [3,000,000].
+    support_level : float
+        In (0, 1]: level of the environment support kept inside W by the
+        contained prior [0.5].
+    global_sweeps : int
+        Independence sweeps towards the global search's modes per search
+        (>= 0; 0 disables the global search) [3].
+    global_first : int
+        Contacts before the first global search; searches follow at every
+        doubling of the contact count (>= 1) [8].
+    global_period : int
+        Readings between periodic global searches (>= 1) [400].
+    global_margin : float
+        Nats: a search also runs when the best particle's history
+        log-likelihood falls this far below that of the last search's
+        optimum (> 0) [3.0].
+    global_resolution : tuple of float
+        Leaf size of the search: translation and angle in rad [(0.01, 1 deg)].
+    global_std : tuple of float
+        Translation and angle standard deviations of the proposal around each
+        mode (> 0) [(0.01, 1 deg)].
+    global_prior_share : float
+        Share of the prior in that proposal, in [0, 1) [0.1].
+    """
+
+    resample_threshold: float = 0.5
+    proposal_fraction: float = 0.3
+    mh_steps: int = 3
+    jitter_scale: float = 0.5
+    jitter_floor: tuple[float, float, float] | None = None
+    history_cell: float | None = None
+    decorrelation: float | str | None = "model"
+    mh_budget: int = 3_000_000
+    support_level: float = 0.5
+    global_sweeps: int = 3
+    global_first: int = 8
+    global_period: int = 400
+    global_margin: float = 3.0
+    global_resolution: tuple[float, float] = (0.01, math.radians(1.0))
+    global_std: tuple[float, float] = (0.01, math.radians(1.0))
+    global_prior_share: float = 0.1
+
+    def __post_init__(self):
+        _in("resample_threshold", self.resample_threshold, 0.0, 1.0, low_open=True)
+        _in("proposal_fraction", self.proposal_fraction, 0.0, 1.0)
+        _in("support_level", self.support_level, 0.0, 1.0, low_open=True)
+        _in("global_prior_share", self.global_prior_share, 0.0, 0.999)
+        for name in ("mh_steps", "global_sweeps"):
+            _integer(name, getattr(self, name), 0)
+        for name in ("mh_budget", "global_first", "global_period"):
+            _integer(name, getattr(self, name), 1)
+        for name in ("jitter_scale", "global_margin"):
+            value = getattr(self, name)
+            if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: must be > 0, got {value!r}")
+        if self.history_cell is not None and not (math.isfinite(self.history_cell)
+                                                  and self.history_cell >= 0):
+            raise ValueError(f"history_cell: must be >= 0, got {self.history_cell!r}")
+        d = self.decorrelation
+        if d is not None and d != "model" and not (
+                isinstance(d, numbers.Real) and not isinstance(d, bool) and math.isfinite(d)
+                and d > 0):
+            raise ValueError(f"decorrelation: must be > 0, 'model' or None, got {d!r}")
+        if self.jitter_floor is not None:
+            _positive_tuple("jitter_floor", self.jitter_floor, 3)
+        _positive_tuple("global_resolution", self.global_resolution, 2)
+        _positive_tuple("global_std", self.global_std, 2)
+
+    @classmethod
+    def from_mapping(cls, values: dict) -> FilterSettings:
+        """Settings from a table (e.g. ``[localize.filter]``); unknown keys are rejected."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - names)
+        if unknown:
+            raise ValueError(f"{unknown[0]}: unknown filter setting; allowed: "
+                             f"{', '.join(sorted(names))}")
+        converted = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
+        return cls(**converted)
+
+
+def _in(name: str, value, low: float, high: float, low_open: bool = False) -> None:
+    ok = isinstance(value, numbers.Real) and (low < value if low_open else low <= value) and (
+        value <= high)
+    if not ok:
+        bracket = "(" if low_open else "["
+        raise ValueError(f"{name}: must be in {bracket}{low:g}, {high:g}], got {value!r}")
+
+
+def _integer(name: str, value, low: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
+        raise ValueError(f"{name}: must be an integer >= {low}, got {value!r}")
+
+
+def _positive_tuple(name: str, value, n: int) -> None:
+    ok = (isinstance(value, tuple | list) and len(value) == n
+          and all(isinstance(v, numbers.Real) and math.isfinite(v) and v > 0 for v in value))
+    if not ok:
+        raise ValueError(f"{name}: must be {n} numbers > 0, got {value!r}")

@@ -1,0 +1,330 @@
+"""Move kernels of the particle filter: small interchangeable Metropolis-Hastings proposals.
+
+theta is static, so after ``n`` readings the filter's target is known in
+closed form, ``pi_n(theta) ∝ p_0(theta) exp(L_n(theta))`` (paper Eq. 9
+applied ``n`` times).  A kernel proposes new poses for some particles and
+returns the log proposal ratio ``log q(theta | theta') - log q(theta' | theta)``;
+the filter accepts with ``min(1, pi_n(theta') q(theta | theta') /
+(pi_n(theta) q(theta' | theta)))`` (delayed: contacts first), which leaves
+``pi_n`` invariant whatever the kernel.  Every kernel has the same interface:
+
+- ``calibrate(state, context, rng) -> bool``: adapt to the particle set and
+  the history (``False``: nothing to propose now);
+- ``propose(state, rng) -> (idx, proposal, log_ratio)``: the particles moved,
+  their proposals ``(m, 3)`` and the log proposal ratios ``(m,)``;
+- ``record(accept)``: acceptance statistics (``proposed``, ``accepted``).
+
+Kernels:
+
+- :class:`RandomWalkMove`: ``N(0, s^2 Sigma + diag(floor^2))`` around each
+  particle, ``Sigma`` the particle covariance, ``s`` adapted towards an
+  acceptance of 0.15-0.45 (symmetric: ratio 0);
+- :class:`ContactSetMove`: a share of the particles proposes a pose that
+  puts the latest contact on the model's contact set
+  (:class:`~ergoloc.localization.proposals.ContactProposal`, Koval et al.'s
+  manifold idea), the angle uniform on the prior arc or
+  ``phi + N(0, sigma_phi^2)`` (probability 1/2 each; both symmetric or
+  independent of the current pose);
+- :class:`GlobalMove`: independence proposals around the modes of the
+  certified global search of the whole history
+  (:mod:`ergoloc.localization.global_search`,
+  :class:`~ergoloc.localization.mode_mixture.ModeMixture`);
+- :class:`RecoveryMove`: independence proposals from ``(1 - f) p_0 + f q_c``
+  (prior and contact set) when the particle set contradicts the data.
+
+Recommended import::
+
+    from ergoloc.localization.moves import ContactSetMove, GlobalMove, RandomWalkMove
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ergoloc.localization.estimate import weighted_estimate
+from ergoloc.localization.global_search import GlobalSearch, SearchResult
+from ergoloc.localization.history import MeasurementHistory
+from ergoloc.localization.mode_mixture import ModeMixture
+from ergoloc.localization.prior import BoxPrior
+from ergoloc.localization.proposals import ContactProposal
+from ergoloc.localization.resampling import normalize_log_weights
+from ergoloc.world.transform import wrap_angle
+
+_SCALE_RANGE = (0.05, 3.0)
+_TARGET_ACCEPTANCE = (0.15, 0.45)
+
+
+@dataclass
+class ParticleState:
+    """The particle set and its cached log-likelihood parts.
+
+    Attributes
+    ----------
+    particles : ndarray, shape (P, 3)
+    log_w : ndarray, shape (P,)
+        Unnormalized log-weights.
+    ll_contact, ll_free : ndarray, shape (P,)
+        Contact and free-space parts of ``L_n`` of every particle.
+    """
+
+    particles: np.ndarray
+    log_w: np.ndarray
+    ll_contact: np.ndarray
+    ll_free: np.ndarray
+
+    @property
+    def size(self) -> int:
+        """Number of particles P."""
+        return self.particles.shape[0]
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Normalized weights, shape (P,)."""
+        return normalize_log_weights(self.log_w)
+
+    @property
+    def log_likelihood(self) -> np.ndarray:
+        """``L_n`` of every particle, shape (P,)."""
+        return self.ll_contact + self.ll_free
+
+    def estimate(self) -> tuple[np.ndarray, np.ndarray]:
+        """Weighted mean pose and covariance (circular in the angle)."""
+        return weighted_estimate(self.particles, self.weights)
+
+    def take(self, idx: np.ndarray) -> None:
+        """Keep the particles ``idx`` (a resample), with equal weights."""
+        self.particles = self.particles[idx]
+        self.ll_contact = self.ll_contact[idx]
+        self.ll_free = self.ll_free[idx]
+        self.log_w = np.zeros(len(idx))
+
+
+@dataclass
+class MoveContext:
+    """What kernels may read besides the particles.
+
+    Attributes
+    ----------
+    prior : BoxPrior
+    history : MeasurementHistory
+    last_contact : ndarray, shape (2,), or None
+        Latest contact reading (snapped), in W.
+    """
+
+    prior: BoxPrior
+    history: MeasurementHistory
+    last_contact: np.ndarray | None = None
+
+
+class Move:
+    """Base class of the move kernels (see the module docstring)."""
+
+    name = "move"
+
+    def __init__(self):
+        self.proposed = 0
+        self.accepted = 0
+
+    @property
+    def acceptance(self) -> float:
+        """Share of proposals accepted so far (NaN before any)."""
+        return self.accepted / self.proposed if self.proposed else float("nan")
+
+    def calibrate(self, state: ParticleState, context: MoveContext,
+                  rng: np.random.Generator) -> bool:
+        """Adapt to the particles and the history; ``False`` when nothing can be proposed."""
+        return True
+
+    def propose(self, state: ParticleState,
+                rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(idx, proposal (m, 3), log q(old | new) - log q(new | old))``."""
+        raise NotImplementedError
+
+    def record(self, accept: np.ndarray) -> None:
+        """Count the outcome of one batch of proposals."""
+        self.proposed += int(accept.size)
+        self.accepted += int(np.sum(accept))
+
+    def statistics(self) -> dict:
+        """``proposed``, ``accepted`` and ``acceptance``."""
+        return {"proposed": self.proposed, "accepted": self.accepted,
+                "acceptance": self.acceptance}
+
+
+class RandomWalkMove(Move):
+    """Gaussian random walk scaled by the particle covariance, adapted in scale.
+
+    Parameters
+    ----------
+    floor : ndarray, shape (3,)
+        Smallest standard deviation per axis.
+    scale : float
+        Initial multiplier ``s`` of the covariance.
+    """
+
+    name = "random_walk"
+
+    def __init__(self, floor: np.ndarray, scale: float):
+        super().__init__()
+        self.floor = np.asarray(floor, dtype=float)
+        self.scale = float(scale)
+        self.last_acceptance = float("nan")
+        self._chol: np.ndarray | None = None
+
+    def calibrate(self, state, context, rng) -> bool:
+        _, cov = state.estimate()
+        self._chol = np.linalg.cholesky(self.scale ** 2 * cov + np.diag(self.floor ** 2))
+        return True
+
+    def propose(self, state, rng):
+        idx = np.arange(state.size)
+        proposal = state.particles + rng.normal(size=(state.size, 3)) @ self._chol.T
+        proposal[:, 2] = wrap_angle(proposal[:, 2])
+        return idx, proposal, np.zeros(state.size)
+
+    def record(self, accept) -> None:
+        super().record(accept)
+        rate = float(np.mean(accept))
+        self.last_acceptance = rate
+        if rate < _TARGET_ACCEPTANCE[0]:
+            self.scale = max(self.scale * 0.7, _SCALE_RANGE[0])
+        elif rate > _TARGET_ACCEPTANCE[1]:
+            self.scale = min(self.scale * 1.4, _SCALE_RANGE[1])
+
+
+class ContactSetMove(Move):
+    """Poses that put the latest contact on the model's contact set.
+
+    Parameters
+    ----------
+    proposal : ContactProposal
+    fraction : float
+        Share of the particles moved per call.
+    angle_floor : float
+        Smallest standard deviation of the local angle kernel (rad).
+    """
+
+    name = "contact_set"
+
+    def __init__(self, proposal: ContactProposal, fraction: float, angle_floor: float):
+        super().__init__()
+        self.proposal = proposal
+        self.fraction = float(fraction)
+        self.angle_floor = float(angle_floor)
+        self._contact: np.ndarray | None = None
+        self._spread = angle_floor
+
+    def calibrate(self, state, context, rng) -> bool:
+        self._contact = context.last_contact
+        _, cov = state.estimate()
+        self._spread = float(np.clip(np.sqrt(max(cov[2, 2], 0.0)), self.angle_floor, np.pi))
+        m = int(round(self.fraction * state.size))
+        return self.proposal.available and self._contact is not None and m > 0
+
+    def propose(self, state, rng):
+        m = int(round(self.fraction * state.size))
+        idx = rng.choice(state.size, size=m, replace=False)
+        local = rng.random(m) < 0.5
+        phi = np.where(local, state.particles[idx, 2] + self._spread * rng.normal(size=m),
+                       self.proposal.prior.sample_angle(m, rng))
+        proposal, log_q_new = self.proposal.sample(self._contact, m, rng, phi=wrap_angle(phi))
+        log_q_old = self.proposal.log_point_density(state.particles[idx], self._contact)
+        return idx, proposal, log_q_old - log_q_new
+
+
+class GlobalMove(Move):
+    """Independence moves towards the modes of the certified global search.
+
+    Parameters
+    ----------
+    search : GlobalSearch
+    std : tuple of float
+        Translation and angle standard deviations around each mode.
+    prior_share : float
+        Weight of the prior in the proposal (defensive, see
+        :class:`~ergoloc.localization.mode_mixture.ModeMixture`).
+    """
+
+    name = "global"
+
+    def __init__(self, search: GlobalSearch, std, prior_share: float):
+        super().__init__()
+        self.search = search
+        self.std = tuple(float(v) for v in std)
+        self.prior_share = float(prior_share)
+        self.result: SearchResult | None = None
+        self.searches = 0
+        self._mixture: ModeMixture | None = None
+
+    def calibrate(self, state, context, rng) -> bool:
+        h = context.history
+        if len(h) == 0:
+            return False
+        self.result = self.search.search(h.points, h.readings, h.counts)
+        self.searches += 1
+        self._mixture = ModeMixture(self.result.modes, self.result.mode_log_likelihood,
+                                    self.std, context.prior, self.prior_share)
+        return True
+
+    def propose(self, state, rng):
+        proposal, log_q_new = self._mixture.sample(state.size, rng)
+        log_q_old = self._mixture.log_density(state.particles)
+        return np.arange(state.size), proposal, log_q_old - log_q_new
+
+
+class RecoveryMove(Move):
+    """Candidates from the prior mixed with the contact set of the latest contact.
+
+    Draws from ``m = (1 - f) p_0 + f q_c`` (``f`` the contact share, 0 before
+    any contact) with known density, used as importance candidates when no
+    particle has a finite weight and as independence proposals otherwise.
+
+    Parameters
+    ----------
+    prior : BoxPrior
+    proposal : ContactProposal or None
+    fraction : float
+    """
+
+    name = "recovery"
+
+    def __init__(self, prior: BoxPrior, proposal: ContactProposal | None, fraction: float):
+        super().__init__()
+        self.prior = prior
+        self.proposal = proposal
+        self.fraction = float(fraction)
+        self._contact: np.ndarray | None = None
+        self._share = 0.0
+
+    def calibrate(self, state, context, rng) -> bool:
+        self._contact = context.last_contact
+        usable = (self._contact is not None and self.proposal is not None
+                  and self.proposal.available)
+        self._share = round(self.fraction * state.size) / state.size if usable else 0.0
+        return True
+
+    def candidates(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """``n`` candidates in random order and their log mixture density."""
+        n_contact = int(round(self._share * n))
+        theta = self.prior.sample(n - n_contact, rng)
+        if n_contact:
+            theta = np.concatenate([theta, self.proposal.sample(self._contact, n_contact,
+                                                                rng)[0]])
+        theta = theta[rng.permutation(n)]
+        return theta, self.log_density(theta)
+
+    def log_density(self, theta: np.ndarray) -> np.ndarray:
+        """Log density of the mixture, shape (P,)."""
+        share = self._share
+        log_m = (np.log1p(-share) + self.prior.log_pdf(theta) if share < 1
+                 else np.full(theta.shape[0], -np.inf))
+        if share > 0:
+            log_q = np.log(share) + self.proposal.log_density(theta, self._contact)
+            log_m = np.logaddexp(log_m, log_q)
+        return log_m
+
+    def propose(self, state, rng):
+        theta, log_m = self.candidates(state.size, rng)
+        return np.arange(state.size), theta, self.log_density(state.particles) - log_m
