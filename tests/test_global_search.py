@@ -195,3 +195,25 @@ def test_filter_global_schedule_doubling_and_period(model):
             pf.update(free[k:k + 10], np.zeros(10, dtype=int))
         searches[period] = pf.diagnostics()["global_moves"]
     assert searches[20] >= 4 and searches[20] > searches[10_000]
+
+
+def test_mode_mixture_density_is_normalized_and_matches_its_samples():
+    from ergoloc.localization.mode_mixture import ModeMixture
+
+    prior = BoxPrior([0.0, 0.0, -np.pi], [1.0, 1.0, np.pi])
+    mix = ModeMixture([[0.3, 0.4, 3.1], [0.7, 0.6, -1.0]], [0.0, -1.0], (0.03, 0.2), prior, 0.2)
+    rng = np.random.default_rng(0)
+    theta, log_q = mix.sample(4000, rng)
+    np.testing.assert_allclose(mix.log_density(theta), log_q)
+    assert np.all((theta[:, 2] >= -np.pi) & (theta[:, 2] < np.pi))
+    # Midpoint rule over the box (the Gaussians are well inside it): 1.
+    wide = ModeMixture([[0.4, 0.45, 3.1], [0.6, 0.55, -1.0]], [0.0, -1.0], (0.08, 0.3), prior,
+                       0.2)
+    axes = [(np.arange(n) + 0.5) / n * w + lo for n, w, lo in
+            ((100, 1.0, 0.0), (100, 1.0, 0.0), (64, 2 * np.pi, -np.pi))]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    total = np.sum(np.exp(wide.log_density(grid))) * (1 / 100) ** 2 * (2 * np.pi / 64)
+    assert total == pytest.approx(1.0, rel=2e-3)
+    # The wrapped angle: a mode at 3.1 rad has mass on both sides of the seam.
+    near_seam = np.abs(theta[:, 2]) > 3.0
+    assert np.mean(theta[near_seam, 2] < 0) > 0.2

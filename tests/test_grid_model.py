@@ -253,3 +253,18 @@ def test_saved_model_is_an_ordinary_readable_file(tmp_path):
     model = GridModel(values, np.zeros((4, 4, 2)), [0, 0], [1, 1])
     path = model.save(tmp_path / "model.npz")
     assert stat.S_IMODE(path.stat().st_mode) == 0o644
+
+
+def test_denoised_model_inverts_the_sensor_noise():
+    values = np.array([[0.02, 0.1], [0.5, 0.9]])
+    gradient = np.ones((2, 2, 2))
+    model = GridModel(values, gradient, [0, 0], [1, 1])
+    clean = model.denoised(0.05, 0.15)
+    np.testing.assert_allclose(clean.values, np.clip((values - 0.05) / 0.8, 0, 1))
+    # Clipped cells lose their gradient, the others are scaled by 1 / (1 - fp - fn).
+    np.testing.assert_allclose(clean.gradient[0, 0], [0.0, 0.0])
+    np.testing.assert_allclose(clean.gradient[1, 0], [1 / 0.8, 1 / 0.8])
+    assert clean.metadata["denoised"] == {"false_positive": 0.05, "false_negative": 0.15}
+    assert model.denoised(0.0, 0.0) is model
+    with pytest.raises(ValueError, match="^false_positive:"):
+        model.denoised(0.6, 0.5)

@@ -235,7 +235,8 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         model=GridModel.from_estimator(
             estimator, lower, upper, grid_shape, scenario=scenario.name, learner=learner,
             metadata={"seed": int(seed), "controller": controller, "duration": duration,
-                      "uniform_weight": cfg.uniform_weight}),
+                      "uniform_weight": cfg.uniform_weight}).denoised(
+            scenario.sensor.false_positive, scenario.sensor.false_negative),
         frames=_thin(frames), contact_margin=margin, physics=physics)
     result.metrics = _explore_metrics(result, objects, wall, duration)
     return result

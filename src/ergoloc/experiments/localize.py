@@ -30,6 +30,7 @@ import numpy as np
 
 from ergoloc.baselines import mutual_information
 from ergoloc.experiments.controllers import InformedController
+from ergoloc.experiments.explore import exploration_target
 from ergoloc.experiments.metrics import pose_errors, time_to_converge
 from ergoloc.experiments.robots import make_robot, physics_record, write_physics_animation
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
@@ -156,9 +157,10 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
     draw_rng = np.random.default_rng(streams["eid"].integers(2**63))
 
     def eid_grid() -> np.ndarray:
-        return expected_information_grid(model, pf.particles, pf.weights, lower, upper,
-                                         eid_shape, rng=streams["eid"], false_positive=fp,
-                                         false_negative=fn)
+        eid = expected_information_grid(model, pf.particles, pf.weights, lower, upper,
+                                        eid_shape, rng=streams["eid"], false_positive=fp,
+                                        false_negative=fn)
+        return exploration_target(eid, loc.uniform_weight) if loc.uniform_weight else eid
 
     def mi_score(points: np.ndarray) -> np.ndarray:
         theta = _belief_draw(pf, EER_PARTICLES, streams["controller"])

@@ -332,6 +332,7 @@ class LocalizeConfig(_Table):
     eid_period: float = Field(default=0.5, gt=0)
     eid_grid: int = Field(default=48, ge=2)
     environment_inside: bool = True
+    uniform_weight: float = Field(default=0.0, ge=0, le=1)
     filter: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("filter")

@@ -117,13 +117,17 @@ class FilterSettings:
     @classmethod
     def from_mapping(cls, values: dict) -> FilterSettings:
         """Settings from a table (e.g. ``[localize.filter]``); unknown keys are rejected."""
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(values) - names)
+        return cls().updated(**values)
+
+    def updated(self, **changes) -> FilterSettings:
+        """A copy with some fields changed (validated; unknown names are rejected)."""
+        names = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(changes) - names)
         if unknown:
             raise ValueError(f"{unknown[0]}: unknown filter setting; allowed: "
                              f"{', '.join(sorted(names))}")
-        converted = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
-        return cls(**converted)
+        converted = {k: tuple(v) if isinstance(v, list) else v for k, v in changes.items()}
+        return dataclasses.replace(self, **converted)
 
 
 def _in(name: str, value, low: float, high: float, low_open: bool = False) -> None:

@@ -65,6 +65,21 @@ class MeasurementHistory:
         self._size = 0
         self.n_readings = 0
 
+    @classmethod
+    def for_model(cls, model, cell_size: float | None = None,
+                  decorrelation: float | str | None = "model") -> MeasurementHistory:
+        """A history sized for a model: ``cell_size`` default 1/400 of the domain's shorter
+        side; ``decorrelation = "model"`` is the model's cell width (1/64 of the domain
+        without a ``values`` grid)."""
+        extent = float(np.min(np.asarray(model.upper) - np.asarray(model.lower)))
+        cell = extent / 400 if cell_size is None else cell_size
+        if decorrelation == "model":
+            values = getattr(model, "values", None)
+            decorrelation = (extent / 64 if values is None else float(np.max(
+                (np.asarray(model.upper) - np.asarray(model.lower))
+                / np.asarray(np.shape(values)[::-1]))))
+        return cls(cell, decorrelation)
+
     def __len__(self) -> int:
         return self._size
 

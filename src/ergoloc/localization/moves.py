@@ -50,6 +50,7 @@ from ergoloc.localization.mode_mixture import ModeMixture
 from ergoloc.localization.prior import BoxPrior
 from ergoloc.localization.proposals import ContactProposal
 from ergoloc.localization.resampling import normalize_log_weights
+from ergoloc.models import GridModel
 from ergoloc.world.transform import wrap_angle
 
 _SCALE_RANGE = (0.05, 3.0)
@@ -118,10 +119,44 @@ class MoveContext:
     last_contact: np.ndarray | None = None
 
 
+def metropolis(state: ParticleState, idx: np.ndarray, proposal: np.ndarray,
+               log_ratio: np.ndarray, target, rng: np.random.Generator, *,
+               delayed: bool = True) -> np.ndarray:
+    """One Metropolis-Hastings step of particles ``idx``; returns the accepted mask.
+
+    ``target(theta, contacts, where=None)`` gives the contact (``True``) or
+    free part of ``L_n`` (``-inf`` outside the prior's support).  With
+    ``delayed`` (Christen & Fox, 2005) a proposal is screened with the
+    contact part, ``min(1, exp(dL_contact + log_ratio))``, and only survivors
+    pay for the free part, ``min(1, exp(dL_free))``: the product satisfies
+    detailed balance for ``pi_n`` and contacts are sparse, so local moves
+    are cheap.  A far jump whose gain lies in the free readings would rarely
+    pass the screen, so global kernels use the plain acceptance
+    ``min(1, exp(dL_n + log_ratio))``.
+    """
+    u1, u2 = np.log(rng.random((2, idx.size)))
+    contact = target(proposal, True)
+    with np.errstate(invalid="ignore"):
+        stage1 = u1 < contact - state.ll_contact[idx] + log_ratio
+        free = target(proposal, False, where=stage1 if delayed else None)
+        if delayed:
+            accept = stage1 & (u2 < free - state.ll_free[idx])
+        else:
+            gain = contact + free - state.ll_contact[idx] - state.ll_free[idx]
+            accept = u1 < gain + log_ratio
+    moved = idx[accept]
+    state.particles[moved] = proposal[accept]
+    state.ll_contact[moved] = contact[accept]
+    state.ll_free[moved] = free[accept]
+    return accept
+
+
 class Move:
     """Base class of the move kernels (see the module docstring)."""
 
     name = "move"
+    #: Whether the kernel's proposals are screened with the contact readings first.
+    delayed = True
 
     def __init__(self):
         self.proposed = 0
@@ -235,7 +270,14 @@ class ContactSetMove(Move):
 
 
 class GlobalMove(Move):
-    """Independence moves towards the modes of the certified global search.
+    """Independence moves towards the modes of the certified global search, on a schedule.
+
+    The search runs at ``first`` contacts and at every doubling of the
+    contact count, and every ``period`` readings after the first search.
+    Between searches the optimum's ``L_n`` is tracked on the new readings;
+    when the best particle falls ``margin`` nats below it, the moves are
+    made again with the last search's modes (without a new search), at most
+    once every ``period // 10`` readings.
 
     Parameters
     ----------
@@ -245,25 +287,59 @@ class GlobalMove(Move):
     prior_share : float
         Weight of the prior in the proposal (defensive, see
         :class:`~ergoloc.localization.mode_mixture.ModeMixture`).
+    first, period : int
+    margin : float
     """
 
     name = "global"
+    delayed = False
 
-    def __init__(self, search: GlobalSearch, std, prior_share: float):
+    def __init__(self, search: GlobalSearch, std, prior_share: float, first: int, period: int,
+                 margin: float):
         super().__init__()
         self.search = search
         self.std = tuple(float(v) for v in std)
         self.prior_share = float(prior_share)
+        self.first, self.period, self.margin = int(first), int(period), float(margin)
         self.result: SearchResult | None = None
         self.searches = 0
+        self.optimum_ll = -np.inf
+        self._next = self.first
+        self._last_readings = 0
+        self._last_moves = 0
         self._mixture: ModeMixture | None = None
 
+    def track(self, likelihood, points: np.ndarray, readings: np.ndarray) -> None:
+        """Add new (counted) readings to the tracked optimum's ``L_n``."""
+        if self.result is not None and len(points):
+            self.optimum_ll += float(likelihood.log_likelihood(self.result.polished[None],
+                                                               points, readings)[0])
+
+    def due(self, n_contacts: int, n_readings: int, best_ll: float) -> str | None:
+        """``"search"``, ``"moves"`` (with the last modes) or None."""
+        if n_contacts < self.first:
+            return None
+        if n_contacts >= self._next:
+            while self._next <= n_contacts:
+                self._next *= 2
+            return "search"
+        if n_readings - self._last_readings >= self.period:
+            return "search"
+        if (self._mixture is not None and self.optimum_ll - best_ll > self.margin
+                and n_readings - self._last_moves >= max(1, self.period // 10)):
+            self._last_moves = n_readings
+            return "moves"
+        return None
+
     def calibrate(self, state, context, rng) -> bool:
+        """Run the search on the whole history and propose around its modes."""
         h = context.history
         if len(h) == 0:
             return False
         self.result = self.search.search(h.points, h.readings, h.counts)
         self.searches += 1
+        self.optimum_ll = self.result.polished_log_likelihood
+        self._last_readings = h.n_readings
         self._mixture = ModeMixture(self.result.modes, self.result.mode_log_likelihood,
                                     self.std, context.prior, self.prior_share)
         return True
@@ -328,3 +404,25 @@ class RecoveryMove(Move):
     def propose(self, state, rng):
         theta, log_m = self.candidates(state.size, rng)
         return np.arange(state.size), theta, self.log_density(state.particles) - log_m
+
+
+def make_moves(likelihood, prior: BoxPrior, settings, floor: np.ndarray) -> dict[str, Move]:
+    """The filter's kernels by name, from its settings
+    (:class:`~ergoloc.localization.filter_settings.FilterSettings`).
+
+    Contact-set moves need the model's ``values`` grid; the global kernel a
+    frozen :class:`~ergoloc.models.grid.GridModel` and ``global_sweeps > 0``.
+    """
+    model = likelihood.model
+    contact = ContactProposal(model, prior) if hasattr(model, "values") else None
+    moves: dict[str, Move] = {
+        "random_walk": RandomWalkMove(floor, settings.jitter_scale),
+        "recovery": RecoveryMove(prior, contact, settings.proposal_fraction)}
+    if contact is not None:
+        moves["contact_set"] = ContactSetMove(contact, settings.proposal_fraction, floor[2])
+    if settings.global_sweeps and isinstance(model, GridModel):
+        search = GlobalSearch(likelihood, prior, resolution=settings.global_resolution)
+        moves["global"] = GlobalMove(search, settings.global_std, settings.global_prior_share,
+                                     settings.global_first, settings.global_period,
+                                     settings.global_margin)
+    return moves

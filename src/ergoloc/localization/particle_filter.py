@@ -1,36 +1,26 @@
 """SE(2) particle filter for a static environment pose (paper Sec. VI-B, Eq. 9).
 
-The belief over ``theta = (t_x, t_y, phi)`` is a set of particles with
-log-weights.  theta is static, so after ``n`` readings the target is known
-in closed form, ``pi_n(theta) ∝ p_0(theta) exp(L_n(theta))`` with ``L_n``
-the history log-likelihood (:class:`~ergoloc.localization.likelihood.ContactLikelihood`),
-and every particle carries its ``L_n``.  The history is stored compactly
-and decorrelated (:class:`~ergoloc.localization.history.MeasurementHistory`):
-readings repeated in one cell of W count once.
-
-This class only orchestrates; the prior is
-:func:`~ergoloc.localization.prior.filter_prior`, the moves are the kernels
-of :mod:`ergoloc.localization.moves`, every setting is a field of
-:class:`~ergoloc.localization.filter_settings.FilterSettings`.  One
+theta = (t_x, t_y, phi) is static, so after ``n`` readings the target is
+``pi_n(theta) ∝ p_0(theta) exp(L_n(theta))``, ``L_n`` the log-likelihood of
+the compact, decorrelated history (:mod:`ergoloc.localization.history`);
+every particle carries its ``L_n``.  This class only orchestrates: the prior
+is :func:`~ergoloc.localization.prior.filter_prior`, the moves are the
+kernels of :mod:`ergoloc.localization.moves` (each a Metropolis-Hastings step
+that leaves ``pi_n`` invariant, weights untouched), the settings are
+:class:`~ergoloc.localization.filter_settings.FilterSettings`.
 :meth:`ParticleFilter.update`:
 
-1. **Weight** by the readings that are new to the history.
-2. **Collapse check.**  If a new reading is at the clip floor under every
-   particle, or no weight is finite, the set contradicts the data:
-   **recovery** (the recovery kernel as importance sampler when no weight is
-   finite, else as independence proposal), then resample and random walk.
-3. Otherwise **resample** systematically when ``ESS < resample_threshold P``,
-   **contact-set moves** after a contact, **random-walk** sweeps after a
-   resample (as many of ``mh_steps`` as fit in ``mh_budget`` evaluations).
-4. **Global moves** on their schedule: at ``global_first`` contacts and every
-   doubling, every ``global_period`` readings, and whenever the best
-   particle's ``L_n`` falls ``global_margin`` nats below that of the last
-   search's optimum (tracked on the new readings), the certified global
-   search runs and ``global_sweeps`` independence sweeps propose its modes.
-
-Every move is a Metropolis-Hastings step with delayed acceptance (Christen &
-Fox, 2005): screened with the contact part of ``L_n`` (sparse, cheap), then
-the free part, so ``pi_n`` stays invariant and weights are untouched.
+1. **weight** by the readings that count (log-weights, largest 0);
+2. on a **collapse** (a new reading at the clip floor under every particle,
+   or no finite weight): recovery from the prior and the contact set, as
+   importance sampler when no weight is finite and as independence proposal
+   otherwise, then resample and random walk;
+3. otherwise **resample** when ``ESS < resample_threshold P``, **contact-set
+   moves** after a contact, **random-walk** sweeps after a resample (as many
+   of ``mh_steps`` as fit in ``mh_budget``);
+4. **global moves** on their own schedule (:class:`~ergoloc.localization.moves.GlobalMove`):
+   the certified global search of the whole history and independence
+   sweeps around its modes.
 
 Recommended import::
 
@@ -42,32 +32,11 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.localization.filter_settings import FilterSettings
-from ergoloc.localization.global_search import GlobalSearch
 from ergoloc.localization.history import MeasurementHistory
 from ergoloc.localization.likelihood import ContactLikelihood, as_readings
-from ergoloc.localization.moves import (
-    ContactSetMove,
-    GlobalMove,
-    Move,
-    MoveContext,
-    ParticleState,
-    RandomWalkMove,
-    RecoveryMove,
-)
-from ergoloc.localization.prior import filter_prior, model_cell
-from ergoloc.localization.proposals import ContactProposal
+from ergoloc.localization.moves import Move, MoveContext, ParticleState, make_moves, metropolis
+from ergoloc.localization.prior import filter_prior
 from ergoloc.localization.resampling import effective_sample_size, systematic_resample
-from ergoloc.models import GridModel
-
-
-def _history(model, cfg: FilterSettings) -> MeasurementHistory:
-    """The filter's history with the settings' cell and decorrelation (defaults from the model)."""
-    extent = float(np.min(np.asarray(model.upper) - np.asarray(model.lower)))
-    cell = extent / 400 if cfg.history_cell is None else cfg.history_cell
-    decorrelation = cfg.decorrelation
-    if decorrelation == "model":
-        decorrelation = model_cell(model) if hasattr(model, "values") else extent / 64
-    return MeasurementHistory(cell, decorrelation)
 
 
 class ParticleFilter:
@@ -99,9 +68,8 @@ class ParticleFilter:
             raise ValueError("rng: must be a numpy.random.Generator")
         if int(n_particles) != n_particles or n_particles < 2:
             raise ValueError(f"n_particles: must be an integer >= 2, got {n_particles}")
-        base = FilterSettings() if settings is None else settings
-        self.settings = cfg = FilterSettings.from_mapping(
-            {**{k: getattr(base, k) for k in base.__dataclass_fields__}, **overrides})
+        self.settings = cfg = (FilterSettings() if settings is None else settings).updated(
+            **overrides)
         self.likelihood = likelihood
         model = likelihood.model
         self.prior = filter_prior(model, prior_lower, prior_upper, search_box, cfg.support_level)
@@ -110,24 +78,14 @@ class ParticleFilter:
         widths = np.r_[self.prior.upper[:2] - self.prior.lower[:2], self.prior.angle_width]
         floor = 1e-3 * widths if cfg.jitter_floor is None else np.asarray(cfg.jitter_floor)
         self.jitter_floor = floor
-        self._context = MoveContext(self.prior, _history(model, cfg))
-        contact = ContactProposal(model, self.prior) if hasattr(model, "values") else None
-        self.moves = {"random_walk": RandomWalkMove(floor, cfg.jitter_scale),
-                      "recovery": RecoveryMove(self.prior, contact, cfg.proposal_fraction)}
-        if contact is not None:
-            self.moves["contact_set"] = ContactSetMove(contact, cfg.proposal_fraction, floor[2])
-        if cfg.global_sweeps and isinstance(model, GridModel):
-            search = GlobalSearch(likelihood, self.prior, resolution=cfg.global_resolution)
-            self.moves["global"] = GlobalMove(search, cfg.global_std, cfg.global_prior_share)
+        self._context = MoveContext(self.prior, MeasurementHistory.for_model(
+            model, cfg.history_cell, cfg.decorrelation))
+        self.moves = make_moves(likelihood, self.prior, cfg, floor)
         self.state = ParticleState(self.prior.sample(self.n_particles, rng),
                                    np.zeros(self.n_particles), np.zeros(self.n_particles),
                                    np.zeros(self.n_particles))
         self._counts = dict(updates=0, resamples=0, collapse_recoveries=0)
         self._n_contacts = 0
-        self._next_global = cfg.global_first
-        self._last_search_readings = 0
-        self._optimum: np.ndarray | None = None
-        self._optimum_ll = -np.inf
 
     # ------------------------------------------------------------------ state
     @property
@@ -164,30 +122,16 @@ class ParticleFilter:
         return self.state.particles[int(np.argmax(self.state.log_likelihood))].copy()
 
     def history_log_likelihood(self, theta, readings: bool | None = None) -> np.ndarray:
-        """``L_n(theta)`` over the stored history (only contacts or free readings if asked).
-
-        Parameters
-        ----------
-        theta : array_like, shape (P, 3)
-        readings : bool, optional
-
-        Returns
-        -------
-        ndarray, shape (P,)
-        """
+        """``L_n(theta)``, shape (P,), for poses ``(P, 3)`` over the stored history (only its
+        contacts, ``readings=True``, or free readings, ``False``, if asked)."""
         h = self.history
         keep = slice(None) if readings is None else h.readings == readings
         return self.likelihood.log_likelihood(theta, h.points[keep], h.readings[keep],
                                               h.counts[keep])
 
     def global_optimum(self):
-        """Run the certified global search on the whole history now.
-
-        Returns
-        -------
-        SearchResult or None
-            None without a global kernel or before any reading.
-        """
+        """The certified global search of the whole history now (a ``SearchResult``), or
+        None without a global kernel or before any reading."""
         move = self.moves.get("global")
         if move is None or len(self.history) == 0:
             return None
@@ -200,15 +144,13 @@ class ParticleFilter:
         Returns
         -------
         dict
-            ``ess``, ``n_particles``, ``updates``, ``n_readings``,
-            ``history_size``, ``resamples``, ``collapse_recoveries``,
-            ``moves`` (per kernel: ``proposed``, ``accepted``, ``acceptance``),
-            ``mh_proposed``, ``mh_acceptance``, ``mh_last_acceptance``,
-            ``rw_scale``, ``contact_proposed``, ``contact_acceptance``,
-            ``recovery_acceptance``, ``global_moves`` (searches run),
-            ``global_acceptance``, ``n_invalid`` (particles with non-finite
-            ``L_n``), ``history_ll_estimate`` (of the mean pose),
-            ``history_ll_best`` (best particle) and ``best_particle``.
+            Counts (``updates``, ``n_readings``, ``history_size``,
+            ``resamples``, ``collapse_recoveries``, ``global_moves`` = searches),
+            ``ess``, ``moves`` (per kernel ``proposed``, ``accepted``,
+            ``acceptance``; also flat: ``mh_*``, ``contact_*``, ``recovery_*``,
+            ``global_acceptance``, ``rw_scale``), ``n_invalid`` (non-finite
+            ``L_n``), ``history_ll_estimate`` (mean pose), ``history_ll_best``
+            and ``best_particle``.
         """
         theta, _ = self.estimate()
         stats = {name: move.statistics() for name, move in self.moves.items()}
@@ -261,8 +203,7 @@ class ParticleFilter:
                 self._run("contact_set")
             if resampled:
                 self._random_walk()
-        if self._global_due():
-            self._global()
+        self._global()
 
     # -------------------------------------------------------------- internals
     def _weight(self, points: np.ndarray, y: np.ndarray) -> bool:
@@ -275,9 +216,8 @@ class ParticleFilter:
         st.ll_contact += inc_contact
         st.ll_free += inc_free
         st.log_w += inc_contact + inc_free
-        if self._optimum is not None:
-            self._optimum_ll += float(self.likelihood.log_likelihood(self._optimum[None],
-                                                                     points, y)[0])
+        if "global" in self.moves:
+            self.moves["global"].track(self.likelihood, points, y)
         valid = np.where(np.isnan(log_p), -np.inf, log_p)
         return bool(points.shape[0] and np.any(np.max(valid, axis=0)
                                                <= self.likelihood.log_floor + 1e-9))
@@ -300,61 +240,37 @@ class ParticleFilter:
         self._counts["resamples"] += 1
         return True
 
-    def _metropolis(self, idx: np.ndarray, proposal: np.ndarray,
-                    log_ratio: np.ndarray) -> np.ndarray:
-        """Delayed-acceptance Metropolis-Hastings step; returns the accepted mask."""
-        st = self.state
-        u1, u2 = np.log(self.rng.random((2, idx.size)))
-        contact = self._target(proposal, True)
-        with np.errstate(invalid="ignore"):
-            stage1 = u1 < contact - st.ll_contact[idx] + log_ratio
-        free = self._target(proposal, False, where=stage1)
-        with np.errstate(invalid="ignore"):
-            accept = stage1 & (u2 < free - st.ll_free[idx])
-        moved = idx[accept]
-        st.particles[moved] = proposal[accept]
-        st.ll_contact[moved] = contact[accept]
-        st.ll_free[moved] = free[accept]
-        return accept
-
     def _run(self, name: str) -> bool:
         """Calibrate the kernel and make one move with it; whether it proposed."""
         move: Move | None = self.moves.get(name)
         if move is None or not move.calibrate(self.state, self._context, self.rng):
             return False
-        idx, proposal, log_ratio = move.propose(self.state, self.rng)
-        move.record(self._metropolis(idx, proposal, log_ratio))
+        self._move(move)
         return True
+
+    def _move(self, move: Move) -> None:
+        idx, proposal, log_ratio = move.propose(self.state, self.rng)
+        move.record(metropolis(self.state, idx, proposal, log_ratio, self._target, self.rng,
+                               delayed=move.delayed))
 
     def _random_walk(self) -> None:
         cost = self.n_particles * max(len(self.history), 1)
         for _ in range(min(self.settings.mh_steps, max(1, self.settings.mh_budget // cost))):
             self._run("random_walk")
 
-    def _global_due(self) -> bool:
-        if "global" not in self.moves or self._n_contacts < self.settings.global_first:
-            return False
-        if self._n_contacts >= self._next_global:
-            while self._next_global <= self._n_contacts:
-                self._next_global *= 2
-            return True
-        n = self.history.n_readings
-        if n - self._last_search_readings >= self.settings.global_period:
-            return True
-        return self._optimum_ll - float(np.max(self.state.log_likelihood)) > \
-            self.settings.global_margin
-
     def _global(self) -> None:
-        move = self.moves["global"]
-        if not move.calibrate(self.state, self._context, self.rng):
+        """Global moves when their schedule says so (see :class:`GlobalMove`)."""
+        move = self.moves.get("global")
+        if move is None:
             return
-        self._last_search_readings = self.history.n_readings
-        self._optimum = move.result.polished
-        self._optimum_ll = move.result.polished_log_likelihood
+        due = move.due(self._n_contacts, self.history.n_readings,
+                       float(np.max(self.state.log_likelihood)))
+        if due is None or (due == "search" and not move.calibrate(self.state, self._context,
+                                                                  self.rng)):
+            return
         self._maybe_resample()
         for _ in range(self.settings.global_sweeps):
-            idx, proposal, log_ratio = move.propose(self.state, self.rng)
-            move.record(self._metropolis(idx, proposal, log_ratio))
+            self._move(move)
 
     def _recover(self) -> None:
         """Search the prior and the contact set again (see the module docstring)."""

@@ -130,6 +130,37 @@ class GridModel:
         return cls(values, gradient, lower, upper, scenario=scenario, learner=learner,
                    metadata=metadata, outside_value=outside_value)
 
+    def denoised(self, false_positive: float, false_negative: float) -> GridModel:
+        """The model of the object, given that this one learned noisy readings.
+
+        A learner fitted to the readings of a sensor with rates ``fp`` and
+        ``fn`` estimates ``P(y = 1 | s) = fp + (1 - fp - fn) q(s)``, with
+        ``q`` the contact likelihood of the object itself.  Stage 2 folds
+        the sensor's rates into the likelihood again
+        (:class:`~ergoloc.localization.likelihood.ContactLikelihood`), so
+        the frozen model must be ``q = (p - fp) / (1 - fp - fn)``, clipped to
+        ``[0, 1]`` (the gradient scaled alike, zero where clipped).
+
+        Parameters
+        ----------
+        false_positive, false_negative : float
+            In ``[0, 1)`` with ``fp + fn < 1``.
+        """
+        fp, fn = float(false_positive), float(false_negative)
+        if not (0.0 <= fp < 1.0 and 0.0 <= fn < 1.0 and fp + fn < 1.0):
+            raise ValueError(f"false_positive: rates must be in [0, 1) with fp + fn < 1, got "
+                             f"{fp} and {fn}")
+        if fp == 0.0 and fn == 0.0:
+            return self
+        raw = (self._values - fp) / (1.0 - fp - fn)
+        values = np.clip(raw, 0.0, 1.0)
+        inside = (raw > 0.0) & (raw < 1.0)
+        gradient = np.where(inside[..., None], self._gradient / (1.0 - fp - fn), 0.0)
+        metadata = {**self.metadata, "denoised": {"false_positive": fp, "false_negative": fn}}
+        return GridModel(values, gradient, self._lower, self._upper, scenario=self._scenario,
+                         learner=self._learner, metadata=metadata,
+                         outside_value=self._outside_value)
+
     # ---- queries -------------------------------------------------------------------------
 
     def contact_likelihood(self, points) -> np.ndarray:
