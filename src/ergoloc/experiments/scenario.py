@@ -32,6 +32,10 @@ Keys beyond the core contract, all optional:
   problem's premise that W contains the whole environment, used as prior
   knowledge (poses that move the learned environment out of W have zero
   prior probability).
+- ``[localize] uniform_weight`` (default 0.5): weight of the uniform
+  density mixed with the normalized expected information density in the
+  stage-2 target, as ``[explore] uniform_weight`` in stage 1; 0 is the
+  paper's pure EID target.
 - ``[localize.filter]``: settings of the particle filter, the fields of
   :class:`~ergoloc.localization.filter_settings.FilterSettings` (unknown
   keys are rejected when the file is loaded).
@@ -96,6 +100,9 @@ DEFAULT_UNIFORM_WEIGHT = {2: 0.75, 3: 0.75}
 
 DEFAULT_GRID = {2: 64, 3: 24}
 """Default model grid cells per axis ``[explore] grid`` by dimension."""
+
+DEFAULT_LOCALIZE_UNIFORM_WEIGHT = 0.5
+"""Default stage-2 exploration floor ``[localize] uniform_weight`` (see docs/design-notes.md)."""
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _MESSAGE_FIELD = re.compile(r"^([A-Za-z_][A-Za-z0-9_.\[\]]*): (.*)$", re.DOTALL)
@@ -332,7 +339,7 @@ class LocalizeConfig(_Table):
     eid_period: float = Field(default=0.5, gt=0)
     eid_grid: int = Field(default=48, ge=2)
     environment_inside: bool = True
-    uniform_weight: float = Field(default=0.0, ge=0, le=1)
+    uniform_weight: float = Field(default=DEFAULT_LOCALIZE_UNIFORM_WEIGHT, ge=0, le=1)
     filter: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("filter")
