@@ -21,4 +21,4 @@ Subpackages, lowest layer first:
 - ``ergoloc.viz``: figures and animations.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

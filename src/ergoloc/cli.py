@@ -18,30 +18,30 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-from rich.table import Table
 from typer.core import TyperCommand
 
-from ergoloc.experiments import benchmark as bench
-from ergoloc.experiments.compare import compare, parse_controllers, summary_markdown, write_compare
-from ergoloc.experiments.controllers import CONTROLLERS
-from ergoloc.experiments.cover import load_density, run_cover
-from ergoloc.experiments.demo import default_scenario, run_demo
-from ergoloc.experiments.explore import explore, write_explore
-from ergoloc.experiments.generate import GenerateOptions, write_layout
-from ergoloc.experiments.localize import localize, write_localize
-from ergoloc.experiments.predict import load_model, predict_points
-from ergoloc.experiments.rundir import check_target
-from ergoloc.experiments.scenario import load_scenario
-from ergoloc.experiments.sweeps import transform_sweep, write_sweep
+from ergoloc import __version__
+from ergoloc.experiments.choices import CONTROLLERS
+
+# The experiments (numpy, scikit-learn, matplotlib) are imported inside the commands that
+# run them, so that `ergoloc --help` starts fast.
 
 app = typer.Typer(help="Ergodic active sensing and localization (Abraham et al., RSS 2018).",
                   no_args_is_help=True, add_completion=False)
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"ergoloc {__version__}")
+        raise typer.Exit()
+
+
 @app.callback()
-def main() -> None:
+def main(
+    version: Annotated[bool, typer.Option(
+        "--version", callback=_print_version, is_eager=True,
+        help="Print the version and exit.")] = False,
+) -> None:
     """Ergodic active sensing and localization."""
 
 
@@ -95,6 +95,8 @@ def progress_bar(label: str) -> Iterator[Callable[[int, int], None]]:
 
     The bar appears on the first call and is removed when the block ends.
     """
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
     bar = Progress(TextColumn(label), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                    TimeRemainingColumn(), transient=True)
     tasks: list = []
@@ -141,6 +143,8 @@ def cover(
     out: Annotated[Path, typer.Option(help="Run directory to create.")] = Path("cover_run"),
 ) -> None:
     """Ergodic coverage of a density by a simulated robot (paper Algorithm 1)."""
+    from ergoloc.experiments.cover import load_density, run_cover
+
     with progress_bar("cover") as progress:
         try:
             dens = None if density is None else load_density(density)
@@ -164,11 +168,15 @@ ControllerOption = Annotated[str, typer.Option(
 
 
 def _load(path: Path):
+    from ergoloc.experiments.scenario import load_scenario
+
     return load_scenario(path)
 
 
-def demo_table(summary: dict) -> Table:
+def demo_table(summary: dict):
     """The demo's two stages as a rich table."""
+    from rich.table import Table
+
     e, lo = summary["explore"], summary["localize"]
     table = Table(title=f"ergoloc demo: {summary['scenario']}, seed {summary['seed']}")
     table.add_column("stage")
@@ -200,6 +208,9 @@ def explore_command(
     controller: ControllerOption = "ergodic",
 ) -> None:
     """Stage 1: explore and learn the contact likelihood p(y=1|s) (paper Algorithm 2)."""
+    from ergoloc.experiments.explore import explore, write_explore
+    from ergoloc.experiments.rundir import check_target
+
     try:
         check_target(out)
         sc = _load(scenario)
@@ -223,6 +234,8 @@ def predict_command(
         help="CSV of points, one per row: x,y[,z], no header.")],
 ) -> None:
     """Print p(y=1|s) of a frozen model at each point, one number a line."""
+    from ergoloc.experiments.predict import predict_points
+
     try:
         values = predict_points(model, points)
     except ValueError as err:
@@ -243,6 +256,10 @@ def localize_command(
     controller: ControllerOption = "ergodic",
 ) -> None:
     """Stage 2: localize the moved environment with the model (paper Algorithm 3)."""
+    from ergoloc.experiments.localize import localize, write_localize
+    from ergoloc.experiments.predict import load_model
+    from ergoloc.experiments.rundir import check_target
+
     try:
         check_target(out)
         sc = _load(scenario)
@@ -268,6 +285,10 @@ def demo_command(
     seed: SeedOption = 0,
 ) -> None:
     """Stage 1 then stage 2 on the paper's three-object scenario; prints a summary."""
+    from rich.console import Console
+
+    from ergoloc.experiments.demo import default_scenario, run_demo
+
     bars: dict = {}
     with contextlib.ExitStack() as stack:
         def progress(stage: str, step: int, steps: int) -> None:
@@ -304,6 +325,14 @@ def compare_command(
         help="Override localize.particles.")] = None,
 ) -> None:
     """Compare controllers on the same seeds in both stages (paper Sec. VII-C, Fig. 6)."""
+    from ergoloc.experiments.compare import (
+        compare,
+        parse_controllers,
+        summary_markdown,
+        write_compare,
+    )
+    from ergoloc.experiments.rundir import check_target
+
     try:
         check_target(out)
         names = parse_controllers(controllers)
@@ -332,6 +361,10 @@ def sweep_command(
     jobs: Annotated[int, typer.Option(help="Local worker processes (joblib).")] = 1,
 ) -> None:
     """Stage 2 over many true transforms drawn from the prior, with one model."""
+    from ergoloc.experiments.predict import load_model
+    from ergoloc.experiments.rundir import check_target
+    from ergoloc.experiments.sweeps import transform_sweep, write_sweep
+
     try:
         check_target(out)
         sc = _load(scenario)
@@ -367,8 +400,10 @@ FalseNegativeOption = Annotated[float | None, typer.Option(
     help="Fixed false-negative rate (default: drawn per layout).")]
 
 
-def _generate_options(values: dict) -> GenerateOptions:
-    """The generator options among a command's parameter values."""
+def _generate_options(values: dict):
+    """The generator options (a ``GenerateOptions``) among a command's parameter values."""
+    from ergoloc.experiments.generate import GenerateOptions
+
     return GenerateOptions(**{f.name: values[f.name] for f in dataclasses.fields(GenerateOptions)})
 
 
@@ -387,6 +422,8 @@ def generate_command(
 ) -> None:
     """Write one random, complete scenario (a generated layout) that a user can edit."""
     values = locals()
+    from ergoloc.experiments.generate import write_layout
+
     try:
         write_layout(out, seed, _generate_options(values))
     except ValueError as err:
@@ -418,6 +455,9 @@ def benchmark_command(
 ) -> None:
     """Both stages on many generated layouts, with failures classified and paired tests."""
     values = locals()
+    from ergoloc.experiments import benchmark as bench
+    from ergoloc.experiments.rundir import check_target
+
     try:
         check_target(out)
         options = _generate_options(values)

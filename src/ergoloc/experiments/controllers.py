@@ -28,9 +28,9 @@ import numpy as np
 
 from ergoloc.baselines import make_baseline
 from ergoloc.ergodic import CosineBasis, ErgodicSAC
+from ergoloc.experiments.choices import CONTROLLERS
 
-#: Controller names accepted by ``--controller``.
-CONTROLLERS = ("ergodic", "eer", "random", "lawnmower")
+__all__ = ["CONTROLLERS", "InformedController"]
 
 
 class InformedController:

@@ -272,7 +272,8 @@ def _moved(spec: dict, offset, angle: float = 0.0) -> dict:
 
 
 def _rounded(value):
-    """Drawn numbers to 5 decimals (10 micrometres per metre), applied before any check."""
+    """Drawn numbers rounded to 5 decimals before any check, so the file holds what was
+    checked."""
     if isinstance(value, float):
         return round(value, 5)
     if isinstance(value, list):
@@ -296,7 +297,8 @@ def _gap(a, b) -> float:
 
 def _fits(shape, placed: list, gap: float) -> bool:
     lo, hi = shape.bounds()
-    if np.any(lo < DOMAIN[0][0] + EDGE_MARGIN) or np.any(hi > DOMAIN[1][0] - EDGE_MARGIN):
+    if np.any(lo < np.asarray(DOMAIN[0]) + EDGE_MARGIN) or np.any(
+            hi > np.asarray(DOMAIN[1]) - EDGE_MARGIN):
         return False
     return all(_gap(shape, other) >= gap for other in placed)
 
@@ -312,12 +314,7 @@ def _place(specs: list[dict], placed: list, gap: float, rng: np.random.Generator
             new += [_moved(_moved(spec, -centre, 0.0), centre, math.pi) for spec in new]
         new = _rounded(new)
         shapes = [_shape(spec) for spec in new]
-        ok = True
-        for i, shape in enumerate(shapes):
-            if not _fits(shape, placed + shapes[:i], gap):
-                ok = False
-                break
-        if ok:
+        if all(_fits(shape, placed + shapes[:i], gap) for i, shape in enumerate(shapes)):
             placed.extend(shapes)
             return new
     return None

@@ -19,12 +19,11 @@ from __future__ import annotations
 
 import traceback
 
+from ergoloc.experiments.choices import STAGES
 from ergoloc.experiments.explore import evaluation_likelihood, explore
 from ergoloc.experiments.localize import localize
 from ergoloc.experiments.scenario import Scenario, load_scenario
 
-#: Stages a comparison can run.
-STAGES = ("explore", "localize", "both")
 #: Particles drawn as transparent objects in the Fig. 6 panels.
 PANEL_PARTICLES = 12
 

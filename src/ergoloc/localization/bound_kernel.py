@@ -20,15 +20,13 @@ Recommended import::
 
 from __future__ import annotations
 
+import functools
+import importlib.util
+
 import numpy as np
 
-try:  # optional extra "fast"
-    import numba
-except ImportError:  # pragma: no cover - exercised by the numpy-only CI path
-    numba = None
-
-#: Whether the compiled kernel is available.
-HAVE_NUMBA = numba is not None
+#: Whether the compiled kernel is available (the optional extra "fast" installs numba).
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
 
 def node_bounds_numpy(phi, half_angle, uc, half_width, v, radius, contact, counts, maps_contact,
@@ -95,8 +93,12 @@ def _node_bounds_loop(phi, half_angle, uc, half_width, v, radius, contact, count
     return out
 
 
-node_bounds_compiled = (numba.njit(cache=True, nogil=True)(_node_bounds_loop) if HAVE_NUMBA
-                        else None)
+@functools.cache
+def compiled_loop():
+    """The loop compiled by numba (imported on first use; compiled code cached on disk)."""
+    import numba
+
+    return numba.njit(cache=True, nogil=True)(_node_bounds_loop)
 
 
 def node_bounds(*args, backend: str = "auto") -> np.ndarray:
@@ -110,4 +112,4 @@ def node_bounds(*args, backend: str = "auto") -> np.ndarray:
         raise ValueError("backend: 'numba' needs the optional extra 'ergoloc[fast]'")
     if backend == "numpy" or not HAVE_NUMBA:
         return node_bounds_numpy(*args)
-    return node_bounds_compiled(*args)
+    return compiled_loop()(*args)

@@ -1,0 +1,11 @@
+"""Names the command line offers as choices, importable without numpy (a fast start).
+
+Recommended import::
+
+    from ergoloc.experiments.choices import CONTROLLERS, STAGES
+"""
+
+#: Controllers of both stages (see :mod:`ergoloc.experiments.controllers`).
+CONTROLLERS = ("ergodic", "eer", "random", "lawnmower")
+#: Stages a comparison or benchmark can run.
+STAGES = ("explore", "localize", "both")
