@@ -97,8 +97,9 @@ def plot_localization_snapshots(path: str | os.PathLike, snapshots: Sequence[dic
             image = art.image
     if image is not None:
         fig.colorbar(image, ax=axes, label=layers.EID_LABEL, shrink=0.85, extend="max")
+    # One entry per column at most per panel, so a single panel's legend is not cut off.
     fig.legend(handles=panels.localization_handles(belief_color), loc="outside lower center",
-               ncols=3, frameon=False)
+               ncols=min(3, len(snaps)), frameon=False)
     if title is not None:
         fig.suptitle(title)
     return save_figure(fig, out)
