@@ -101,15 +101,21 @@ def compiled_loop():
     return numba.njit(cache=True, nogil=True)(_node_bounds_loop)
 
 
+def check_backend(backend: str) -> str:
+    """``backend`` if it is 'auto', 'numpy' or 'numba' (the last needs numba installed)."""
+    if backend not in ("auto", "numpy", "numba"):
+        raise ValueError(f"backend: must be 'auto', 'numpy' or 'numba', got {backend!r}")
+    if backend == "numba" and not HAVE_NUMBA:
+        raise ValueError("backend: 'numba' needs the optional extra 'ergoloc[fast]'")
+    return backend
+
+
 def node_bounds(*args, backend: str = "auto") -> np.ndarray:
     """Node bounds with the compiled loop when available (``backend``: auto | numpy | numba).
 
     Arguments as in :func:`node_bounds_numpy`.
     """
-    if backend not in ("auto", "numpy", "numba"):
-        raise ValueError(f"backend: must be 'auto', 'numpy' or 'numba', got {backend!r}")
-    if backend == "numba" and not HAVE_NUMBA:
-        raise ValueError("backend: 'numba' needs the optional extra 'ergoloc[fast]'")
+    check_backend(backend)
     if backend == "numpy" or not HAVE_NUMBA:
         return node_bounds_numpy(*args)
     return compiled_loop()(*args)

@@ -57,7 +57,7 @@ import numpy as np
 from scipy import ndimage
 from scipy.optimize import minimize
 
-from ergoloc.localization.bound_kernel import node_bounds
+from ergoloc.localization.bound_kernel import check_backend, node_bounds
 from ergoloc.localization.likelihood import ContactLikelihood
 from ergoloc.localization.measurement import model_probability
 from ergoloc.localization.prior import BoxPrior
@@ -215,9 +215,7 @@ class GlobalSearch:
         self.mode_margin = float(mode_margin)
         self.mode_separation = tuple(float(v) for v in mode_separation)
         self.max_modes = int(max_modes)
-        if backend not in ("auto", "numpy", "numba"):
-            raise ValueError(f"backend: must be 'auto', 'numpy' or 'numba', got {backend!r}")
-        self.backend = backend
+        self.backend = check_backend(backend)
         self._maps = _BoundMaps(likelihood, lattice)
         self._centre = np.asarray(likelihood.centre, dtype=float)
 

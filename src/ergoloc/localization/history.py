@@ -36,6 +36,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.localization.measurement import model_cell
+
 
 class MeasurementHistory:
     """Readings de-duplicated into cells of W with counts.
@@ -74,10 +76,7 @@ class MeasurementHistory:
         extent = float(np.min(np.asarray(model.upper) - np.asarray(model.lower)))
         cell = extent / 400 if cell_size is None else cell_size
         if decorrelation == "model":
-            values = getattr(model, "values", None)
-            decorrelation = (extent / 64 if values is None else float(np.max(
-                (np.asarray(model.upper) - np.asarray(model.lower))
-                / np.asarray(np.shape(values)[::-1]))))
+            decorrelation = model_cell(model) if hasattr(model, "values") else extent / 64
         return cls(cell, decorrelation)
 
     def __len__(self) -> int:

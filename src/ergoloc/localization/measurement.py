@@ -55,6 +55,12 @@ def check_model(model, *, need_grid: bool = False) -> None:
             raise ValueError("model: values must be a 2-D p grid (image convention)")
 
 
+def model_cell(model) -> float:
+    """Largest cell width of a gridded model's ``values`` (domain units)."""
+    return float(np.max((np.asarray(model.upper) - np.asarray(model.lower))
+                        / np.asarray(np.shape(model.values)[::-1])))
+
+
 def inside_domain(model, points) -> np.ndarray:
     """Whether model-frame points lie in the closed box ``[lower, upper]``.
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.grids import grid_points
+from ergoloc.localization.measurement import model_cell
 from ergoloc.world.transform import apply, wrap_angle
 
 _TWO_PI = 2.0 * np.pi
@@ -226,12 +227,6 @@ def environment_support(values, lower, upper, level: float = 0.5, cells: int = 1
     centroid = np.stack([np.bincount(inv, weights=w * pts[:, d], minlength=uniq.size)
                          for d in range(2)], axis=1) / mass[:, None]
     return centroid, mass
-
-
-def model_cell(model) -> float:
-    """Largest cell width of a gridded model's ``values`` (domain units)."""
-    return float(np.max((np.asarray(model.upper) - np.asarray(model.lower))
-                        / np.asarray(np.shape(model.values)[::-1])))
 
 
 def filter_prior(model, prior_lower, prior_upper, search_box=None,
