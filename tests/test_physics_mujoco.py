@@ -154,7 +154,8 @@ def test_rng_from_constructor_and_input_validation():
 
 
 def test_length_scale_maps_domain_to_metres():
-    robot = MujocoRobot([], [0, 0], [2, 2], [0.5, 1.0], length_scale=0.5, collision=QUIET)
+    robot = MujocoRobot([], [0, 0], [2, 2], [0.5, 1.0], length_scale=0.5, collision=QUIET,
+                        walls=True)
     robot.reset(seed=0)
     np.testing.assert_allclose(robot.data.qpos[0:2], [0.25, 0.5])
     _drive(robot, [1.0, 0.0], 3.0)

@@ -58,6 +58,7 @@ COLUMNS = ("layout", "controller", "seed", "tx", "ty", "phi", "tx_est", "ty_est"
            "translation_error", "rotation_error", "success", "failure", "auc", "brier",
            "objects_found", "objects_total", "contacts", "time_to_converge_s",
            "history_ll_true", "history_ll_estimate", "history_ll_best", "mode_success",
+           "explore_longest_stall_s", "localize_longest_stall_s", "escapes",
            "explore_wall_time_s", "wall_time_s", "error")
 #: Localization figures are drawn for this many of the worst runs.
 WORST_RUNS = 4
@@ -128,6 +129,10 @@ def _rows_of(trial: dict, scenario: Scenario, controllers) -> list[dict]:
             "history_ll_best": _nan(lo.get("history_ll_best")),
             "mode_success": math.nan if mode is None else float(
                 mode[0] <= SUCCESS_TOLERANCE[0] and mode[1] <= SUCCESS_TOLERANCE[1]),
+            "explore_longest_stall_s": _nan(e.get("longest_stall_s")),
+            "localize_longest_stall_s": _nan(lo.get("longest_stall_s")),
+            "escapes": _nan(None if not (e or lo) else
+                            e.get("escapes", 0) + lo.get("escapes", 0)),
             "explore_wall_time_s": _nan(e.get("wall_time_s")),
             "wall_time_s": _nan(lo.get("wall_time_s")),
             "error": error,
@@ -197,7 +202,8 @@ def _controller_summary(rows: list[dict], stage: str) -> dict:
                  "auc_median": _median(r["auc"] for r in rows),
                  "objects_found_mean": float(np.mean(found)) if found else None,
                  "all_objects_found": sum(r["objects_found"] == r["objects_total"]
-                                          for r in rows)}
+                                          for r in rows),
+                 **_stall_summary(rows)}
     if stage == "explore":
         return out
     k = sum(r["success"] == 1.0 for r in rows)
@@ -257,6 +263,16 @@ def _fmt(value, spec: str = ".3f") -> str:
     return format(value, spec)
 
 
+def _stall_summary(rows: list[dict]) -> dict:
+    """The longest stall of any run of either stage and how many runs stalled over 5 s."""
+    stalls = [max((v for v in (r["explore_longest_stall_s"], r["localize_longest_stall_s"])
+                   if not math.isnan(v)), default=math.nan) for r in rows]
+    known = [v for v in stalls if not math.isnan(v)]
+    return {"longest_stall_max_s": max(known) if known else None,
+            "runs_stalled_over_5s": sum(v > 5.0 for v in known),
+            "escapes_total": int(sum(r["escapes"] for r in rows if not math.isnan(r["escapes"])))}
+
+
 def summary_markdown(summary: dict) -> str:
     """The benchmark summary as Markdown (the README pastes it)."""
     lines = [f"# Benchmark: layouts {summary['first_seed']}-{summary['last_seed']} "
@@ -282,6 +298,9 @@ def summary_markdown(summary: dict) -> str:
     lines += [f"- {c}: {s['mode_successes']}/{s['trials']} succeed with the mean of the "
               "heaviest mode as estimate instead of the weighted mean"
               for c, s in per.items() if "mode_successes" in s]
+    lines += [f"- {c}: longest stall {_fmt(s['longest_stall_max_s'], '.1f')} s, "
+              f"{s['runs_stalled_over_5s']} runs stalled over 5 s, {s['escapes_total']} escapes"
+              for c, s in per.items() if s["longest_stall_max_s"] is not None]
     lines += [f"- {describe_paired(p['a'], p['b'], p)}" for p in summary.get("paired", [])]
     if summary["failed_runs"]:
         lines += ["", "Unsuccessful runs:", ""]

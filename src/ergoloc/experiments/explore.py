@@ -129,6 +129,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         true_contact, objects = ground_truth(stepper.robot, scenario, "explore", positions)
         margin = contact_margin(stepper.robot)
         physics = physics_record(stepper.robot, scenario.environment())
+        motion = stepper.motion_metrics()
     finally:
         stepper.close()
     model = stepper.frozen_model()
@@ -139,7 +140,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         sample_t=stepper.sample_t, sample_positions=positions, readings=stepper.readings,
         true_contact=true_contact, estimator=stepper.estimator, model=model,
         frames=_thin(stepper.frames), contact_margin=margin, physics=physics)
-    result.metrics = _explore_metrics(result, objects, wall, stepper.duration)
+    result.metrics = {**_explore_metrics(result, objects, wall, stepper.duration), **motion}
     return result
 
 

@@ -439,14 +439,9 @@ def _robot_tables(options: GenerateOptions) -> dict:
     if options.backend == "kinematic":
         return {"robot": {}, "sensor": {},
                 "explore": {"duration": options.explore_duration or 60.0, "learner": "svm"}}
-    # The physics robot as in the Sphero experiment scenario (one domain unit = 1 m).
-    return {"robot": {"backend": "mujoco",
-                      "options": {"walls": False, "reading_position": "event"}},
-            "sensor": {"min_travel": 0.02},
-            "explore": {"duration": options.explore_duration or 120.0, "learner": "kernel",
-                        "grid": 128,
-                        "learner_options": {"bandwidth": 0.03, "prior_a": 0.02,
-                                            "prior_b": 0.98}}}
+    # The physics robot (one domain unit = 1 m); collision sensing brings its own defaults.
+    return {"robot": {"backend": "mujoco"}, "sensor": {},
+            "explore": {"duration": options.explore_duration or 120.0, "learner": "kernel"}}
 
 
 def _describe(seed: int, options: GenerateOptions, specs: list[dict], structure: str,

@@ -111,6 +111,7 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
     try:
         stepper.run(progress)
         physics = physics_record(stepper.robot, scenario.moved_environment())
+        motion = stepper.motion_metrics()
     finally:
         stepper.close()
     wall = time.perf_counter() - wall_start
@@ -122,8 +123,8 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
         ess=np.asarray(stepper.ess), positions=np.asarray(stepper.positions).reshape(-1, 2),
         sample_t=stepper.sample_t, sample_positions=stepper.sample_positions,
         readings=stepper.readings, frames=stepper.frames, physics=physics)
-    result.metrics = _localize_metrics(result, stepper.pf, stepper.n_particles, wall,
-                                       stepper.duration)
+    result.metrics = {**_localize_metrics(result, stepper.pf, stepper.n_particles, wall,
+                                          stepper.duration), **motion}
     return result
 
 

@@ -30,6 +30,7 @@ import importlib
 import numpy as np
 
 from ergoloc.experiments.scenario import Scenario
+from ergoloc.world.escape import EscapingRobot
 from ergoloc.world.travel_gate import TravelGatedRobot
 
 #: The optional extra and the module a simulated backend needs.
@@ -82,6 +83,8 @@ def make_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generator,
     """
     check_backend(scenario.robot.backend)
     robot = _backend_robot(scenario, stage, sensor_rng, robot_rng)
+    if scenario.sensor.mode == "collision":
+        robot = EscapingRobot(robot, float(np.max(scenario.robot.u_max)))
     min_travel = scenario.sensor.min_travel
     return TravelGatedRobot(robot, min_travel) if min_travel > 0 else robot
 

@@ -86,7 +86,18 @@ DEFAULT_UNIFORM_WEIGHT = {2: 0.75, 3: 0.75}
 """Default exploration floor ``[explore] uniform_weight`` by dimension."""
 
 DEFAULT_GRID = {2: 64, 3: 24}
-"""Default model grid cells per axis ``[explore] grid`` by dimension."""
+"""Default model grid cells per axis ``[explore] grid`` by dimension (overlap sensing)."""
+
+COLLISION_DEFAULTS = {
+    "min_travel": 0.02,
+    "grid": 128,
+    "learner_options": {"kernel": {"bandwidth": 0.03, "prior_a": 0.02, "prior_b": 0.98},
+                        "svm": {}, "gp": {}},
+}
+"""Defaults of collision sensing (``[sensor] mode = "collision"``), in place of those of
+overlap sensing: the travel gate (domain units), the model grid (cells per axis, 2-D) and
+the learner options merged under the file's own.  The reasons and the measurements are in
+docs/design-notes.md."""
 
 DEFAULT_LOCALIZE_UNIFORM_WEIGHT = 0.5
 """Default stage-2 exploration floor ``[localize] uniform_weight`` (see docs/design-notes.md)."""
@@ -362,7 +373,16 @@ class SensorConfig(_Table):
     than 1."""
     min_travel: float = Field(default=0.0, ge=0, allow_inf_nan=False)
     """Report a free reading only after the sensing point has moved this far (domain units)
-    from the last reported reading; every contact is reported (0: every sample)."""
+    from the last reported reading; every contact is reported (0: every sample).  If absent
+    0 with overlap sensing, 0.02 with collision sensing (``COLLISION_DEFAULTS``)."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _mode_defaults(cls, data):
+        if isinstance(data, dict) and data.get("min_travel") is None:
+            collision = data.get("mode") == "collision"
+            data = {**data, "min_travel": COLLISION_DEFAULTS["min_travel"] if collision else 0.0}
+        return data
 
     @model_validator(mode="after")
     def _buildable(self):
@@ -389,10 +409,11 @@ class ExploreConfig(_Table):
     """Seconds between refits of the model."""
     grid: int | None = Field(default=None, ge=2)
     """Cells per axis of the frozen model's grid; if absent 64 in 2-D, 24 in 3-D
-    (``DEFAULT_GRID``)."""
+    (``DEFAULT_GRID``), 128 with collision sensing in 2-D (``COLLISION_DEFAULTS``)."""
     learner_options: dict[str, Any] = Field(default_factory=dict)
     """Parameters of the learner, checked against its parameter names when the file is
-    loaded."""
+    loaded; with collision sensing they are merged over the learner's collision defaults
+    (``COLLISION_DEFAULTS``)."""
 
     @field_validator("learner_options")
     @classmethod
@@ -536,11 +557,16 @@ class Scenario(_Table):
         domain = info.data.get("domain")
         if domain is None:
             return value
+        sensor = info.data.get("sensor")
+        collision = sensor is not None and sensor.mode == "collision" and domain.dim == 2
         update = {}
         if value.uniform_weight is None:
             update["uniform_weight"] = DEFAULT_UNIFORM_WEIGHT[domain.dim]
         if value.grid is None:
-            update["grid"] = DEFAULT_GRID[domain.dim]
+            update["grid"] = COLLISION_DEFAULTS["grid"] if collision else DEFAULT_GRID[domain.dim]
+        if collision:
+            defaults = COLLISION_DEFAULTS["learner_options"][value.learner]
+            update["learner_options"] = {**defaults, **value.learner_options}
         return value.model_copy(update=update)
 
     @model_validator(mode="after")

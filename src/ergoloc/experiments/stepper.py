@@ -30,7 +30,11 @@ import numpy as np
 
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.streams import control_steps
+from ergoloc.world.escape import longest_stall
 from ergoloc.world.robot import Observation
+
+STALL_RADIUS = 0.03
+"""A stall: the robot's centre stays within this distance (domain units) of where it was."""
 
 
 class StageStepper:
@@ -153,6 +157,19 @@ class StageStepper:
     def readings(self) -> np.ndarray:
         """Readings of those samples, int, shape (k,)."""
         return (np.concatenate(self._readings) if self._readings else np.zeros(0)).astype(int)
+
+    def motion_metrics(self) -> dict:
+        """How the robot moved: ``longest_stall_s`` and ``escapes`` (metrics.json fields).
+
+        ``longest_stall_s`` is :func:`~ergoloc.world.escape.longest_stall` of
+        the reported samples within :data:`STALL_RADIUS` up to the end of the
+        run; ``escapes`` counts the escapes of a robot wrapped in
+        :class:`~ergoloc.world.escape.EscapingRobot` (0 otherwise).
+        """
+        end = self.obs.t if self.obs is not None else 0.0
+        return {"longest_stall_s": longest_stall(self.sample_t, self.sample_positions,
+                                                 STALL_RADIUS, end),
+                "escapes": int(self.obs.info.get("escapes", 0)) if self.obs is not None else 0}
 
     def _require_running(self) -> None:
         if self.obs is None:

@@ -50,6 +50,10 @@ class Observation:
         Sensing-point positions at those samples.
     sample_readings : ndarray of int, shape (k,)
         Binary readings (1 = contact or collision).
+    info : dict
+        Side channel of the backend and its wrappers, gymnasium style (for
+        instance ``escapes`` of :class:`~ergoloc.world.escape.EscapingRobot`);
+        empty unless a layer reports something.
     """
 
     t: float
@@ -58,6 +62,7 @@ class Observation:
     sample_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
     sample_positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     sample_readings: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    info: dict = field(default_factory=dict)
 
 
 @runtime_checkable

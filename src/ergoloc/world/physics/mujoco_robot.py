@@ -127,10 +127,13 @@ class MujocoRobot:
     length_scale : float
         Metres per domain unit.
     walls : bool
-        Arena walls at the domain bounds.
+        Arena walls at the domain bounds.  Default none: walls are collisions
+        that do not move with the objects, learned in P and wrong in W; the
+        controller's barrier keeps the robot in the box.
     reading_position : {"sample", "event"}
         Where a reading 1 is placed: the position estimate at the sensor
-        sample, or at the IMU event (see the module docstring).
+        sample, or (default) at the IMU event (see the module docstring),
+        where a real system time-stamps a collision.
     object_height : float
         Height of the object prisms (m).
     n_outline : int
@@ -153,8 +156,8 @@ class MujocoRobot:
         command_mode: str = "integrate",
         u_max: float = 1.0,
         length_scale: float = 1.0,
-        walls: bool = True,
-        reading_position: str = "sample",
+        walls: bool = False,
+        reading_position: str = "event",
         object_height: float = 0.1,
         n_outline: int = 64,
     ):

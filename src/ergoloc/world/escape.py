@@ -1,0 +1,305 @@
+"""A robot that never stays stuck: stall detection and escape for collision sensing.
+
+A robot that senses collisions cannot enter an object, but the controllers
+of both stages plan with free-space dynamics (paper Sec. VIII: the rolling
+robot is controlled "as if it were a double integrator").  When the ergodic
+gradient points through an object, the controller keeps asking for motion
+into it and the robot stays pressed against the object, typically in a
+concave pocket, for the rest of the run.
+
+:class:`EscapingRobot` wraps any :class:`ergoloc.world.robot.Robot` and
+watches what the robot actually does against what it is asked to do:
+
+- **Stall.**  Over the last ``window`` seconds the tracked position stayed
+  within ``radius`` of where it was at the window's start, while the
+  commanded controls asked for motion (their mean magnitude is at least
+  ``min_effort`` of the bound).
+- **Contact normal.**  The robot was pushing into the obstacle, so the
+  obstacle lies along the mean commanded control of the window; the
+  estimated outward normal ``n`` is its opposite.
+- **Escape.**  The wrapper drives to two waypoints at full authority along
+  its own PD law (``u`` along ``k_p (w - p) - k_d v``, scaled to the
+  bound): first it backs away along ``n`` by ``backoff``, then it slides
+  along the tangent by ``slide``, so that the controller resumes from
+  another point of the obstacle's boundary.  The slide keeps its side from
+  one escape to the next, following the boundary as a bug algorithm does,
+  and changes side when a slide is blocked.  Each leg ends when the
+  waypoint is within ``radius`` or after ``leg_timeout`` seconds; a leg
+  that comes no closer to its waypoint is blocked by a second obstacle (a
+  wedge, the inside of a pocket) and turns by 90 degrees instead.  The
+  controller's controls are ignored meanwhile; its statistics still see the
+  robot's real motion.
+
+The wrapper changes only the controls; observations pass through, with
+``info["escapes"]`` (escapes started since reset) and ``info["escaping"]``
+added.  It works on any backend whose state starts with the position and,
+for a double integrator, continues with the velocity.
+
+:func:`longest_stall` is the measure of the result: the longest time the
+robot's centre stayed within a distance of where it was.
+
+Recommended import::
+
+    from ergoloc.world.escape import EscapeSettings, EscapingRobot, longest_stall
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ergoloc.world.robot import Observation
+
+MAX_TURNS = 4
+"""Blocked legs an escape may turn away from before it gives up."""
+
+
+def _left(direction: np.ndarray) -> np.ndarray:
+    """``direction`` turned by +90 degrees in the plane (zero in other dimensions)."""
+    if direction.size != 2:
+        return np.zeros_like(direction)
+    return np.array([-direction[1], direction[0]])
+
+
+def _positive(name: str, value: float) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"escape.{name}: must be a finite number > 0, got {value}")
+    return value
+
+
+@dataclass(frozen=True)
+class EscapeSettings:
+    """When a robot counts as stalled and how it escapes (lengths in domain units).
+
+    Parameters
+    ----------
+    window : float
+        Seconds without progress before an escape starts.
+    radius : float
+        "Without progress": the position stays within this distance of the
+        window's first position.  Also the tolerance of a waypoint.
+    min_effort : float in (0, 1]
+        Mean control magnitude over the window, as a fraction of the bound,
+        that counts as asking for motion (a robot told to stay is not stalled).
+    backoff : float
+        Distance backed away along the estimated contact normal.
+    slide : float
+        Distance then travelled along the obstacle's tangent.
+    leg_timeout : float
+        Seconds at most per leg of an escape.
+    blocked_time : float
+        A leg that has not moved half of ``radius`` after this many seconds
+        is blocked by a second obstacle: it turns by 90 degrees (alternately
+        left and right, at most ``MAX_TURNS`` times per escape).
+
+    gains : tuple of float
+        ``(k_p, k_d)`` of the waypoint law, 1/s^2 and 1/s (only their ratio
+        and sign matter at full authority).
+    """
+
+    window: float = 1.0
+    radius: float = 0.02
+    min_effort: float = 0.3
+    backoff: float = 0.08
+    slide: float = 0.15
+    leg_timeout: float = 2.0
+    blocked_time: float = 0.6
+    gains: tuple[float, float] = (6.0, 4.0)
+
+    def __post_init__(self):
+        for name in ("window", "radius", "backoff", "slide", "leg_timeout", "blocked_time"):
+            _positive(name, getattr(self, name))
+        if not 0 < self.min_effort <= 1:
+            raise ValueError(f"escape.min_effort: must be in (0, 1], got {self.min_effort}")
+        if len(self.gains) != 2:
+            raise ValueError(f"escape.gains: must be two numbers (k_p, k_d), got {self.gains}")
+        for gain in self.gains:
+            _positive("gains", gain)
+
+
+class EscapingRobot:
+    """A robot that backs away and slides along an obstacle when it stops making progress.
+
+    Parameters
+    ----------
+    robot : Robot
+        Any backend; its state is ``[position]`` (an integrator commanded by
+        velocity) or ``[position, velocity]`` (commanded by acceleration).
+    u_max : float
+        Bound on each control component; escape controls stay within it.
+    settings : EscapeSettings, optional
+
+    Attributes
+    ----------
+    escapes : int
+        Escapes started since reset.
+    """
+
+    def __init__(self, robot, u_max: float, settings: EscapeSettings | None = None):
+        self.robot = robot
+        self.u_max = _positive("u_max", u_max)
+        self.settings = settings or EscapeSettings()
+        self.escapes = 0
+        self._history: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self._legs: list[tuple[np.ndarray, float]] = []
+        self._leg_start = 0.0
+        self._leg_from = self._waypoint = np.zeros(0)
+        self._turns = 0
+        self._side = 1.0
+        self._obs: Observation | None = None
+
+    def reset(self, seed: int | None = None) -> Observation:
+        """Reset the wrapped robot and forget every stall."""
+        self._obs = self.robot.reset(seed)
+        self.escapes = 0
+        self._history, self._legs = [], []
+        self._side = 1.0
+        return self._annotated(self._obs)
+
+    def step(self, u, duration: float) -> Observation:
+        """Step the wrapped robot with ``u``, or with the escape control while escaping."""
+        if self._obs is None:
+            raise ValueError("reset: call reset() before step()")
+        u = np.asarray(u, dtype=float)
+        applied = self._escape_control(u) if self._legs else u
+        self._obs = self.robot.step(applied, duration)
+        if self._legs:
+            self._advance_legs()
+        else:
+            self._watch(u)
+        return self._annotated(self._obs)
+
+    def close(self) -> None:
+        """Close the wrapped robot."""
+        self.robot.close()
+
+    def __getattr__(self, name: str):
+        if name == "robot" or name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(self.robot, name)
+
+    # ------------------------------------------------------------ internals
+    def _annotated(self, obs: Observation) -> Observation:
+        info = {**obs.info, "escapes": self.escapes, "escaping": bool(self._legs)}
+        return dataclasses.replace(obs, info=info)
+
+    def _watch(self, u: np.ndarray) -> None:
+        """Record the step and start an escape if the window shows a stall."""
+        obs, s = self._obs, self.settings
+        self._history.append((obs.t, np.asarray(obs.position, dtype=float), u))
+        while self._history[0][0] < obs.t - s.window - 1e-9:
+            self._history.pop(0)
+        recent = self._history
+        if obs.t - recent[0][0] < s.window - 1e-6:
+            return
+        positions = np.array([p for _, p, _ in recent])
+        if np.max(np.linalg.norm(positions - positions[0], axis=1)) > s.radius:
+            return
+        push = np.mean([c for _, _, c in recent], axis=0)
+        effort = np.mean([np.linalg.norm(c, ord=np.inf) for _, _, c in recent])
+        if effort < s.min_effort * self.u_max or not np.linalg.norm(push) > 0:
+            return
+        self._start_escape(positions[-1], push / np.linalg.norm(push))
+
+    def _start_escape(self, position: np.ndarray, inward: np.ndarray) -> None:
+        s = self.settings
+        tangent = self._side * _left(inward)
+        self._legs = [(-inward, s.backoff), (tangent, s.slide)]
+        self._begin_leg(position)
+        self.escapes += 1
+        self._history = []
+        self._turns = 0
+
+    def _begin_leg(self, position: np.ndarray) -> None:
+        heading, distance = self._legs[0]
+        self._leg_from = np.asarray(position, dtype=float)
+        self._waypoint = self._leg_from + distance * heading
+        self._leg_start = self._obs.t
+        self._progress: list[tuple[float, float]] = []
+
+    def _advance_legs(self) -> None:
+        """End the current leg when reached, timed out, or blocked (then turn 90 degrees)."""
+        obs, s = self._obs, self.settings
+        position = np.asarray(obs.position, dtype=float)
+        elapsed = obs.t - self._leg_start
+        if np.linalg.norm(position - self._waypoint) <= s.radius or elapsed >= s.leg_timeout:
+            self._legs.pop(0)
+        elif elapsed >= s.blocked_time and self._turns < MAX_TURNS and self._blocked(position):
+            heading, distance = self._legs.pop(0)
+            self._turns += 1
+            if not self._legs:
+                self._side = -self._side
+            turned = _left(heading) * (1.0 if self._turns % 2 else -1.0)
+            self._legs.insert(0, (turned, distance))
+        else:
+            return
+        if self._legs:
+            self._begin_leg(position)
+
+    def _blocked(self, position: np.ndarray) -> bool:
+        """Whether the last ``blocked_time`` brought the robot no closer to the waypoint."""
+        self._progress.append((self._obs.t, float(np.linalg.norm(position - self._waypoint))))
+        then = [d for t, d in self._progress if t <= self._obs.t - self.settings.blocked_time]
+        return bool(then) and then[-1] - self._progress[-1][1] < 0.5 * self.settings.radius
+
+    def _escape_control(self, u: np.ndarray) -> np.ndarray:
+        """Full-authority control along the PD law towards the current waypoint.
+
+        ``c = k_p (w - p) - k_d v`` (``k_p (w - p)`` for a velocity-commanded
+        robot) scaled so that its largest component is the bound: a backend
+        that integrates the controls into a velocity set-point (the rolling
+        robot's ``integrate`` mode) has kept pushing into the obstacle, and
+        only the full bound unwinds that set-point within a leg.
+        """
+        obs = self._obs
+        v = np.asarray(obs.position).size
+        state = np.asarray(obs.state, dtype=float)
+        k_p, k_d = self.settings.gains
+        command = k_p * (self._waypoint - state[:v])
+        if state.size >= 2 * v:
+            command = command - k_d * state[v:2 * v]
+        peak = float(np.max(np.abs(command)))
+        if peak > 0:
+            command = command * (self.u_max / peak)
+        return command.reshape(u.shape)
+
+
+def longest_stall(t, positions, radius: float, t_end: float | None = None) -> float:
+    """The longest time the robot stayed within ``radius`` of where it was.
+
+    For each sample ``i`` the stall lasts until the first later sample more
+    than ``radius`` away (or ``t_end`` if there is none): a long gap between
+    two samples counts in full, as a robot that reports readings by distance
+    travelled reports nothing while it stands still.
+
+    Parameters
+    ----------
+    t : array_like, shape (k,)
+        Sample times, s, increasing.
+    positions : array_like, shape (k, v)
+        The robot's centre at those times.
+    radius : float
+        Distance, domain units.
+    t_end : float, optional
+        End of the run, s; default the last sample time.
+
+    Returns
+    -------
+    float
+        Seconds; 0 without samples.
+    """
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(positions, dtype=float).reshape(t.size, -1)
+    if t.size == 0:
+        return 0.0
+    end = float(t[-1] if t_end is None else t_end)
+    best = 0.0
+    for i in range(t.size):
+        far = np.flatnonzero(np.linalg.norm(p[i + 1:] - p[i], axis=1) > radius)
+        until = t[i + 1 + far[0]] if far.size else end
+        best = max(best, float(until - t[i]))
+    return best
