@@ -370,3 +370,28 @@ def test_filter_settings_reach_the_filter(tmp_path):
     settings = load_scenario(path).localize.filter_settings()
     assert settings.mh_steps == 1 and settings.decorrelation == 0.02
     assert settings.global_sweeps == 3
+
+
+def test_collision_sensing_brings_its_own_defaults():
+    from ergoloc.experiments.scenario import COLLISION_DEFAULTS, load_scenario
+
+    sphero = load_scenario("sphero-experiment")
+    assert sphero.sensor.min_travel == COLLISION_DEFAULTS["min_travel"] == 0.02
+    assert sphero.explore.grid == 128
+    assert sphero.explore.learner_options == {"bandwidth": 0.03, "prior_a": 0.02,
+                                              "prior_b": 0.98}
+    paper = load_scenario("paper-2d")
+    assert paper.sensor.min_travel == 0.0 and paper.explore.grid == 64
+
+
+def test_collision_defaults_sit_under_the_files_own_settings():
+    from ergoloc.experiments.scenario import load_scenario, scenario_from_dict
+
+    table = load_scenario("sphero-experiment").model_dump()
+    table["sensor"]["min_travel"] = 0.05
+    table["explore"].update(grid=64, learner_options={"bandwidth": 0.05})
+    own = scenario_from_dict(table)
+    assert own.sensor.min_travel == 0.05 and own.explore.grid == 64
+    assert own.explore.learner_options == {"bandwidth": 0.05, "prior_a": 0.02, "prior_b": 0.98}
+    table["explore"].update(learner="svm", learner_options={})
+    assert scenario_from_dict(table).explore.learner_options == {}

@@ -293,9 +293,9 @@ def longest_stall(t, positions, radius: float, t_end: float | None = None) -> fl
         Seconds; 0 without samples.
     """
     t = np.asarray(t, dtype=float)
-    p = np.asarray(positions, dtype=float).reshape(t.size, -1)
     if t.size == 0:
         return 0.0
+    p = np.asarray(positions, dtype=float).reshape(t.size, -1)
     end = float(t[-1] if t_end is None else t_end)
     best = 0.0
     for i in range(t.size):

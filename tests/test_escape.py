@@ -1,0 +1,115 @@
+"""Stall detection and escape (ergoloc.world.escape) on a robot blocked by a wall."""
+
+import numpy as np
+import pytest
+
+from ergoloc.world.escape import EscapeSettings, EscapingRobot, longest_stall
+from ergoloc.world.robot import Observation
+
+WALL = 0.5
+DT = 0.05
+
+
+class WalledIntegrator:
+    """A planar double (or single) integrator that a wall at x = WALL stops dead."""
+
+    def __init__(self, order: int = 2):
+        self.order = order
+        self.commands: list[np.ndarray] = []
+
+    def reset(self, seed=None):
+        self.t, self.p, self.v = 0.0, np.array([0.3, 0.5]), np.zeros(2)
+        return self._obs()
+
+    def step(self, u, duration):
+        u = np.asarray(u, dtype=float)
+        self.commands.append(u.copy())
+        if self.order == 2:
+            self.v = self.v + u * duration
+        else:
+            self.v = u.copy()
+        self.p = self.p + self.v * duration
+        if self.p[0] > WALL:
+            self.p[0], self.v[0] = WALL, min(self.v[0], 0.0)
+        self.t += duration
+        return self._obs()
+
+    def close(self):
+        pass
+
+    def _obs(self):
+        state = np.r_[self.p, self.v] if self.order == 2 else self.p.copy()
+        return Observation(t=self.t, state=state, position=self.p.copy(),
+                           sample_t=np.array([self.t]), sample_positions=self.p[None].copy(),
+                           sample_readings=np.array([int(self.p[0] >= WALL)]))
+
+
+def _push(robot, u, seconds):
+    obs = robot.reset()
+    rows = [(obs.t, obs.position)]
+    for _ in range(round(seconds / DT)):
+        obs = robot.step(u, DT)
+        rows.append((obs.t, obs.position))
+    t = np.array([r[0] for r in rows])
+    return obs, t, np.array([r[1] for r in rows])
+
+
+def test_a_robot_pushing_into_a_wall_stays_stuck_without_the_wrapper():
+    _, t, p = _push(WalledIntegrator(), np.array([1.0, 0.0]), 20.0)
+    assert longest_stall(t, p, 0.03) > 19.0
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_the_wrapper_backs_away_along_the_normal_and_slides(order):
+    inner = WalledIntegrator(order)
+    robot = EscapingRobot(inner, u_max=1.0)
+    obs, t, p = _push(robot, np.array([1.0, 0.0]), 20.0)
+    settings = robot.settings
+    assert obs.info["escapes"] >= 1
+    # Backed away from the wall by most of the backoff, and slid along it.
+    assert p[:, 0].min() < WALL - 0.5 * settings.backoff
+    assert np.ptp(p[:, 1]) > 0.5 * settings.slide
+    # The escape commands stay within the bound and point away from the wall at first.
+    commands = np.array(inner.commands)
+    assert np.abs(commands).max() <= 1.0 + 1e-12
+    assert (commands[:, 0] < 0).any()
+    assert longest_stall(t, p, 0.03) < 5.0
+
+
+def test_a_robot_told_to_stay_is_not_stalled():
+    robot = EscapingRobot(WalledIntegrator(), u_max=1.0)
+    obs, _, _ = _push(robot, np.zeros(2), 10.0)
+    assert obs.info == {"escapes": 0, "escaping": False}
+
+
+def test_reset_forgets_escapes_and_step_needs_reset():
+    robot = EscapingRobot(WalledIntegrator(), u_max=1.0)
+    with pytest.raises(ValueError, match="reset"):
+        robot.step(np.zeros(2), DT)
+    obs, _, _ = _push(robot, np.array([1.0, 0.0]), 10.0)
+    assert obs.info["escapes"] >= 1
+    assert robot.reset().info["escapes"] == 0
+
+
+def test_escapes_repeat_bit_for_bit():
+    runs = [_push(EscapingRobot(WalledIntegrator(), u_max=1.0), np.array([1.0, 0.3]), 15.0)[2]
+            for _ in range(2)]
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+@pytest.mark.parametrize("field, value", [("window", 0.0), ("radius", -1.0),
+                                          ("min_effort", 1.5), ("backoff", float("nan")),
+                                          ("blocked_time", 0.0)])
+def test_settings_refuse_bad_values_naming_the_field(field, value):
+    with pytest.raises(ValueError, match=rf"^escape\.{field}: must"):
+        EscapeSettings(**{field: value})
+
+
+def test_longest_stall_counts_gaps_until_the_robot_is_far():
+    t = np.array([0.0, 1.0, 7.0, 7.1, 8.0])
+    p = np.array([[0.0, 0.0], [0.01, 0.0], [0.02, 0.0], [0.2, 0.0], [0.4, 0.0]])
+    # Within 3 cm of the first sample until the sample at 7.1 s.
+    assert longest_stall(t, p, 0.03) == pytest.approx(7.1)
+    # The last sample stays until the end of the run.
+    assert longest_stall(t, p, 0.03, t_end=20.0) == pytest.approx(12.0)
+    assert longest_stall(np.zeros(0), np.zeros((0, 2)), 0.03) == 0.0
