@@ -4,8 +4,9 @@ Every ``explore.refit_period`` seconds the learner is refit on all readings
 so far (an online learner also takes each step's readings at once), its
 contact likelihood is evaluated on the model grid, and the controller's
 target becomes the exploration target of that likelihood
-(:func:`exploration_target`).  The last step refits once more unless a refit
-has just happened.  Until the first refit the ergodic controller covers the
+(:func:`exploration_target`), zero where a collision-sensing robot has found
+the world solid (:meth:`StageStepper._reachable`).  The last step refits once
+more unless a refit has just happened.  Until the first refit the ergodic controller covers the
 uniform density; EER scores candidates by the entropy of the model's
 prediction.
 
@@ -22,7 +23,7 @@ from ergoloc.baselines import prediction_entropy
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.robots import make_robot
 from ergoloc.experiments.scenario import Scenario
-from ergoloc.experiments.stepper import StageStepper
+from ergoloc.experiments.stepper import StageStepper, solid_depth
 from ergoloc.experiments.streams import integer_seed, trial_streams
 from ergoloc.grids import grid_points
 from ergoloc.models import LEARNERS, GridModel, make_model
@@ -104,6 +105,7 @@ class ExploreStepper(StageStepper):
         self.controller = InformedController(controller, scenario.dynamics(), lower, upper,
                                              self.dt, streams["controller"])
         self.robot = make_robot(scenario, "explore", streams["sensor"], streams["robot"])
+        self._solid_depth = solid_depth(scenario, self.robot)
         self.frames: list = []
         self._online = hasattr(self.estimator, "partial_fit")
         self._fitted = False
@@ -159,5 +161,5 @@ class ExploreStepper(StageStepper):
         likelihood = self.estimator.contact_likelihood(self._grid_points).reshape(
             self.grid_shape)
         self.frames.append((self.obs.t, likelihood))
-        self.controller.inform(
-            density=exploration_target(likelihood, self.scenario.explore.uniform_weight))
+        density = exploration_target(likelihood, self.scenario.explore.uniform_weight)
+        self.controller.inform(density=self._reachable(density, self._grid_points))

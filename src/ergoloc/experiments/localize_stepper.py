@@ -23,8 +23,9 @@ from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.explore_stepper import exploration_target
 from ergoloc.experiments.robots import make_robot
 from ergoloc.experiments.scenario import Scenario
-from ergoloc.experiments.stepper import StageStepper
+from ergoloc.experiments.stepper import StageStepper, solid_depth
 from ergoloc.experiments.streams import trial_streams
+from ergoloc.grids import grid_points
 from ergoloc.localization import ContactLikelihood, ParticleFilter, expected_information_grid
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.models import GridModel
@@ -106,6 +107,8 @@ class LocalizeStepper(StageStepper):
         self.controller = InformedController(controller, scenario.dynamics(), self._lower,
                                              self._upper, self.dt, streams["controller"])
         self.robot = make_robot(scenario, "localize", streams["sensor"], streams["robot"])
+        self._solid_depth = solid_depth(scenario, self.robot)
+        self._eid_points = grid_points(self._lower, self._upper, (loc.eid_grid,) * 2)
         self._draw_rng = np.random.default_rng(streams["eid"].integers(2**63))
         self._frame_steps = set(np.linspace(0, self.steps - 1, min(MAX_FRAMES, self.steps))
                                 .round().astype(int))
@@ -150,7 +153,8 @@ class LocalizeStepper(StageStepper):
                                         rng=self._streams["eid"],
                                         false_positive=sensor.false_positive,
                                         false_negative=sensor.false_negative)
-        return exploration_target(eid, loc.uniform_weight) if loc.uniform_weight else eid
+        target = exploration_target(eid, loc.uniform_weight) if loc.uniform_weight else eid
+        return self._reachable(target, self._eid_points)
 
     def _mi_score(self, points: np.ndarray) -> np.ndarray:
         theta = _belief_draw(self.pf, EER_PARTICLES, self._streams["controller"])

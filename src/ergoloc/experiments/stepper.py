@@ -29,12 +29,27 @@ from collections.abc import Callable
 import numpy as np
 
 from ergoloc.experiments.controllers import InformedController
+from ergoloc.experiments.robots import contact_margin
 from ergoloc.experiments.streams import control_steps
 from ergoloc.world.escape import longest_stall
 from ergoloc.world.robot import Observation
+from ergoloc.world.solid import solid_mask
 
 STALL_RADIUS = 0.03
 """A stall: the robot's centre stays within this distance (domain units) of where it was."""
+
+SOLID_GAP = 0.25
+"""Contact band kept in a target ahead of each collision, as a fraction of the robot's
+diameter (see :func:`~ergoloc.world.solid.solid_mask`)."""
+
+
+def solid_depth(scenario, robot) -> float:
+    """Diameter of the solid disks of a stage's targets: the robot's with collision sensing.
+
+    0 (no mask) with overlap sensing, where the sensing point enters objects, and for a
+    robot whose body size is unknown.
+    """
+    return 2.0 * contact_margin(robot) if scenario.sensor.mode == "collision" else 0.0
 
 
 class StageStepper:
@@ -81,6 +96,7 @@ class StageStepper:
         self._sample_t: list[np.ndarray] = []
         self._sample_positions: list[np.ndarray] = []
         self._readings: list[np.ndarray] = []
+        self._solid_depth = 0.0
 
     @property
     def done(self) -> bool:
@@ -170,6 +186,28 @@ class StageStepper:
         return {"longest_stall_s": longest_stall(self.sample_t, self.sample_positions,
                                                  STALL_RADIUS, end),
                 "escapes": int(self.obs.info.get("escapes", 0)) if self.obs is not None else 0}
+
+    def _reachable(self, density: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """``density`` set to zero where the robot has found the world solid.
+
+        A collision-sensing robot can never be inside an object, so a target
+        with mass there keeps pulling it into the object (paper Sec. VIII: the
+        target is a density over the robot's positions).  The solid part is
+        :func:`~ergoloc.world.solid.solid_mask` of the samples so far, with
+        disks of :attr:`_solid_depth` (0: the density is returned as is).
+
+        Parameters
+        ----------
+        density : ndarray
+            Target on a grid (image convention).
+        points : ndarray, shape (density.size, v)
+            The grid's cell centres, in the same order.
+        """
+        if self._solid_depth <= 0 or not self.has_samples:
+            return density
+        solid = solid_mask(points, self.sample_positions, self.readings, self._solid_depth,
+                           SOLID_GAP * self._solid_depth)
+        return np.where(solid.reshape(density.shape), 0.0, density)
 
     def _require_running(self) -> None:
         if self.obs is None:

@@ -26,7 +26,8 @@ watches what the robot actually does against what it is asked to do:
   and changes side when a slide is blocked.  Each leg ends when the
   waypoint is within ``radius`` or after ``leg_timeout`` seconds; a leg
   that comes no closer to its waypoint is blocked by a second obstacle (a
-  wedge, the inside of a pocket) and turns by 90 degrees instead.  The
+  wedge, the inside of a pocket) and tries other headings instead, first
+  at right angles to its own.  The
   controller's controls are ignored meanwhile; its statistics still see the
   robot's real motion.
 
@@ -53,15 +54,16 @@ import numpy as np
 
 from ergoloc.world.robot import Observation
 
-MAX_TURNS = 4
-"""Blocked legs an escape may turn away from before it gives up."""
+TURNS = tuple(np.radians([90, -90, 45, -45, 135, -135, 180]))
+"""Headings a blocked leg tries in turn, relative to its own (rad)."""
 
 
-def _left(direction: np.ndarray) -> np.ndarray:
-    """``direction`` turned by +90 degrees in the plane (zero in other dimensions)."""
+def _turned(direction: np.ndarray, angle: float) -> np.ndarray:
+    """``direction`` turned by ``angle`` in the plane (zero in other dimensions)."""
     if direction.size != 2:
         return np.zeros_like(direction)
-    return np.array([-direction[1], direction[0]])
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * direction[0] - s * direction[1], s * direction[0] + c * direction[1]])
 
 
 def _positive(name: str, value: float) -> float:
@@ -93,9 +95,8 @@ class EscapeSettings:
         Seconds at most per leg of an escape.
     blocked_time : float
         A leg that has not moved half of ``radius`` after this many seconds
-        is blocked by a second obstacle: it turns by 90 degrees (alternately
-        left and right, at most ``MAX_TURNS`` times per escape).
-
+        is blocked by a second obstacle: it tries the headings of ``TURNS``
+        in turn.
     gains : tuple of float
         ``(k_p, k_d)`` of the waypoint law, 1/s^2 and 1/s (only their ratio
         and sign matter at full authority).
@@ -148,7 +149,7 @@ class EscapingRobot:
         self._legs: list[tuple[np.ndarray, float]] = []
         self._leg_start = 0.0
         self._leg_from = self._waypoint = np.zeros(0)
-        self._turns = 0
+        self._turn = 0
         self._side = 1.0
         self._obs: Observation | None = None
 
@@ -207,38 +208,35 @@ class EscapingRobot:
 
     def _start_escape(self, position: np.ndarray, inward: np.ndarray) -> None:
         s = self.settings
-        tangent = self._side * _left(inward)
+        tangent = _turned(inward, self._side * math.pi / 2)
         self._legs = [(-inward, s.backoff), (tangent, s.slide)]
         self._begin_leg(position)
         self.escapes += 1
         self._history = []
-        self._turns = 0
 
-    def _begin_leg(self, position: np.ndarray) -> None:
+    def _begin_leg(self, position: np.ndarray, turn: int = 0) -> None:
         heading, distance = self._legs[0]
+        if turn:
+            heading = _turned(heading, TURNS[turn - 1])
+        self._turn = turn
         self._leg_from = np.asarray(position, dtype=float)
         self._waypoint = self._leg_from + distance * heading
         self._leg_start = self._obs.t
         self._progress: list[tuple[float, float]] = []
 
     def _advance_legs(self) -> None:
-        """End the current leg when reached, timed out, or blocked (then turn 90 degrees)."""
+        """End the current leg when reached or timed out; turn it when blocked."""
         obs, s = self._obs, self.settings
         position = np.asarray(obs.position, dtype=float)
         elapsed = obs.t - self._leg_start
         if np.linalg.norm(position - self._waypoint) <= s.radius or elapsed >= s.leg_timeout:
             self._legs.pop(0)
-        elif elapsed >= s.blocked_time and self._turns < MAX_TURNS and self._blocked(position):
-            heading, distance = self._legs.pop(0)
-            self._turns += 1
-            if not self._legs:
+            if self._legs:
+                self._begin_leg(position)
+        elif elapsed >= s.blocked_time and self._turn < len(TURNS) and self._blocked(position):
+            if len(self._legs) == 1:
                 self._side = -self._side
-            turned = _left(heading) * (1.0 if self._turns % 2 else -1.0)
-            self._legs.insert(0, (turned, distance))
-        else:
-            return
-        if self._legs:
-            self._begin_leg(position)
+            self._begin_leg(position, self._turn + 1)
 
     def _blocked(self, position: np.ndarray) -> bool:
         """Whether the last ``blocked_time`` brought the robot no closer to the waypoint."""
