@@ -102,6 +102,41 @@ def test_control_gradient_is_h_transpose_rho(model):
     np.testing.assert_allclose(model.control_gradient(states, rho), expected, atol=1e-15)
 
 
+@pytest.mark.parametrize("model", MODELS, ids=IDS)
+@pytest.mark.parametrize("turn", [1.3, 1e-5, 0.0])
+def test_step_control_gradient_is_the_derivative_of_the_step(model, turn):
+    x, u = random_state_control(model, 7)
+    if isinstance(model, Unicycle):
+        u[1] = turn  # straight drives and near-straight arcs take the series branch
+    rho = np.random.default_rng(8).normal(size=model.n_state)
+    dt, eps = 0.1, 1e-6
+    fd = [(model.step(x, u + eps * e, dt) - model.step(x, u - eps * e, dt)) @ rho / (2 * eps)
+          for e in np.eye(model.n_control)]
+    rate = model.step_control_gradient(x[None], u[None], rho[None], dt)[0]
+    np.testing.assert_allclose(dt * rate, fd, atol=1e-9)
+
+
+def test_unicycle_steps_are_the_exact_arc():
+    model = Unicycle()
+    x, u, dt = np.array([0.2, 0.4, 0.7]), np.array([0.8, 2.5]), 0.1
+    fine = x.copy()
+    for _ in range(1000):  # RK4 at a thousandth of the step converges to the arc
+        fine = ControlAffine.step(model, fine, u, dt / 1000)
+    np.testing.assert_allclose(model.step(x, u, dt), fine, atol=1e-13)
+    straight = model.step(x, np.array([0.8, 0.0]), dt)
+    np.testing.assert_allclose(straight, x + [0.08 * np.cos(0.7), 0.08 * np.sin(0.7), 0.0],
+                               atol=1e-16)
+
+
+@pytest.mark.parametrize("model", MODELS[:4], ids=IDS[:4])
+def test_integrators_are_linear_steps(model):
+    x, u = random_state_control(model, 9)
+    kind, a_mat, b_mat = model.compiled_form(0.1)
+    assert kind == "linear"
+    np.testing.assert_allclose(a_mat @ x + b_mat @ u, model.step(x, u, 0.1), atol=1e-15)
+    assert Unicycle().compiled_form(0.1)[0] == "unicycle"
+
+
 def test_walls_clamp_and_stop_only_outward_motion():
     model = DoubleIntegrator(2)
     x = model.confine(np.array([1.2, 0.5, 0.3, -0.4]), np.zeros(2), np.ones(2))

@@ -102,18 +102,16 @@ def test_single_integrator_wall():
     np.testing.assert_allclose(obs.state, [0.0, 0.5])
 
 
-def test_unicycle_substeps_follow_the_exact_arc():
+def test_unicycle_follows_the_exact_arc_at_any_substep():
     v, w = 0.3, 1.0
     exact = np.array([0.3 + v / w * np.sin(w), 0.3 + v / w * (1 - np.cos(w))])
-    errors = []
-    for max_substep in (0.1, 0.01):
+    for max_substep in (0.2, 0.1, 0.01):
         robot = make_robot(dynamics=Unicycle(1.0), x0=(0.3, 0.3), max_substep=max_substep)
         robot.reset()
         for _ in range(5):
             obs = robot.step(np.array([v, w]), 0.2)
         assert obs.state[2] == pytest.approx(w)
-        errors.append(np.linalg.norm(obs.position - exact))
-    assert errors[1] < 1e-8 and errors[1] < errors[0] / 100
+        np.testing.assert_allclose(obs.position, exact, atol=1e-13)
 
 
 def test_reproducible_with_seed():

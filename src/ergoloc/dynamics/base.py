@@ -14,6 +14,8 @@ maps a receding-horizon controller needs, all for a piecewise-constant input
 held over steps of length ``dt``:
 
 - ``step`` (classical RK4 by default), ``rollout`` (a sequence of steps);
+- ``step_control_gradient``: the rate ``(1/dt) dPhi/du^T rho`` at which a
+  cost changes with the control of one step;
 - ``step_jacobian``: the exact Jacobian ``dPhi/dx`` of the discrete step map
   ``Phi`` (for RK4 by the chain rule through the four stages);
 - ``costate``: the discrete adjoint ``rho_j = a_j + dPhi/dx(x_j, u_j)^T rho_{j+1}``,
@@ -23,8 +25,8 @@ held over steps of length ``dt``:
   motion), used by simulated plants.
 
 Subclasses implement ``drift``, ``control_matrix`` and ``dfdx``, and may
-override ``step``, ``step_jacobian``, ``rollout`` and ``costate`` with exact,
-vectorized versions when these give the same result.
+override ``step``, ``step_jacobian``, ``rollout``, ``costate`` and
+``step_control_gradient`` with exact, vectorized versions.
 
 Recommended import::
 
@@ -124,6 +126,31 @@ class ControlAffine:
         """
         return np.stack([self.control_matrix(x).T @ r for x, r in zip(states, costates,
                                                                        strict=True)])
+
+    def step_control_gradient(self, states: np.ndarray, controls: np.ndarray,
+                              costates: np.ndarray, dt: float) -> np.ndarray:
+        """Sensitivity rate ``(1/dt) (dPhi/du)(x_j, u_j)^T rho_{j+1}`` of a cost to the
+        control of each step.
+
+        The discrete counterpart of ``h(x)^T rho``: ``dt`` times a row is the
+        derivative of the cost with respect to ``u_j``.  Here the first-order
+        value ``h(x_j)^T rho_{j+1}`` (:meth:`control_gradient`, exact as
+        ``dt -> 0``); models with a closed-form step return the exact rows.
+
+        Parameters
+        ----------
+        states : ndarray, shape (N, n)
+            ``x_j``, the states at the start of the steps.
+        controls : ndarray, shape (N, m)
+        costates : ndarray, shape (N, n)
+            ``rho_{j+1}``, the costates at the ends of the steps.
+        dt : float
+
+        Returns
+        -------
+        ndarray, shape (N, m)
+        """
+        return self.control_gradient(states, costates)
 
     # --- discrete maps ----------------------------------------------------------------------
     def step(self, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
@@ -227,6 +254,15 @@ class ControlAffine:
         for j in range(controls.shape[0] - 1, -1, -1):
             rho[j] = forcing[j] + rho[j + 1] @ jac[j]
         return rho
+
+    def compiled_form(self, dt: float) -> tuple[str, np.ndarray, np.ndarray] | None:
+        """The family of the exact step, for compiled controllers, or ``None``.
+
+        ``("linear", A_d, B_d)`` for ``x' = A_d x + B_d u``, ``("unicycle", ., .)``
+        for the arc step of :class:`~ergoloc.dynamics.Unicycle`; ``None`` here
+        (a generic model is stepped in numpy).
+        """
+        return None
 
     # --- states and walls -------------------------------------------------------------------
     def initial_state(self, position) -> np.ndarray:

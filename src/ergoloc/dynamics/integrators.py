@@ -12,7 +12,8 @@ input held constant over ``dt`` the exact step is a polynomial in ``dt``:
 
 which is also what RK4 returns (RK4 is exact for these systems).  Rollouts
 and the discrete adjoint are cumulative sums, computed without a Python
-loop.
+loop.  Both are linear, ``x' = A_d x + B_d u``: :meth:`discrete_linear`
+gives the two matrices (used by the compiled controller step).
 
 Recommended import::
 
@@ -68,6 +69,17 @@ class SingleIntegrator(ControlAffine):
 
     def control_gradient(self, states, costates):
         return costates.copy()
+
+    def step_control_gradient(self, states, controls, costates, dt):
+        return costates.copy()
+
+    def discrete_linear(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(A_d, B_d)`` of the exact step ``x' = A_d x + B_d u``: ``(I, dt I)``."""
+        eye = np.eye(self.n_state)
+        return eye, dt * eye
+
+    def compiled_form(self, dt):
+        return ("linear", *self.discrete_linear(dt))
 
     def step(self, x, u, dt):
         return x + dt * u
@@ -125,6 +137,11 @@ class DoubleIntegrator(ControlAffine):
     def control_gradient(self, states, costates):
         return costates[:, self._d:].copy()
 
+    def step_control_gradient(self, states, controls, costates, dt):
+        # dPhi/du = [dt^2/2 I; dt I]: the velocity costate plus half a step of the position's.
+        d = self._d
+        return costates[:, d:] + (0.5 * dt) * costates[:, :d]
+
     def step(self, x, u, dt):
         d = self._d
         out = np.empty(self.n_state)
@@ -134,6 +151,15 @@ class DoubleIntegrator(ControlAffine):
 
     def step_jacobian(self, x, u, dt):
         return np.eye(self.n_state) + dt * self._a
+
+    def discrete_linear(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(A_d, B_d)`` of the exact step ``x' = A_d x + B_d u``:
+        ``([[I, dt I], [0, I]], [dt^2/2 I; dt I])``."""
+        eye = np.eye(self._d)
+        return self.step_jacobian(None, None, dt), np.vstack([0.5 * dt * dt * eye, dt * eye])
+
+    def compiled_form(self, dt):
+        return ("linear", *self.discrete_linear(dt))
 
     def rollout(self, x0, controls, dt):
         return self.rollout_batch(x0, controls[None], dt)[0]

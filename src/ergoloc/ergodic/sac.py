@@ -77,6 +77,9 @@ Recommended import::
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
+
 import numpy as np
 
 from ergoloc.ergodic.barrier import box_barrier
@@ -85,6 +88,29 @@ from ergoloc.ergodic.statistics import TrajectoryStatistics
 
 COST_SCALINGS = ("elapsed", "normalized")
 DEFAULT_CONTROLS = ("shift", "nominal")
+#: Implementations of one control step: compiled when available, numpy, compiled.
+BACKENDS = ("auto", "numpy", "numba")
+#: Whether the compiled step is available (the optional extra "fast" installs numba).
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
+
+
+def _kernel_model(backend: str, dynamics, dt: float):
+    """``(kernel, kind, A_d, B_d)`` of the compiled step for ``dynamics``, or ``None`` for
+    the numpy step.  ``dynamics.compiled_form(dt)``, where defined, names the model family
+    and its matrices (see :mod:`ergoloc.ergodic._compiled`)."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: must be 'auto', 'numpy' or 'numba', got {backend!r}")
+    if backend == "numba" and not HAVE_NUMBA:
+        raise ValueError("backend: 'numba' needs the optional extra 'ergoloc[fast]'")
+    form = dynamics.compiled_form(dt) if hasattr(dynamics, "compiled_form") else None
+    if backend == "numba" and form is None:
+        raise ValueError(f"backend: no compiled step for {type(dynamics).__name__}")
+    if backend == "numpy" or form is None or not HAVE_NUMBA:
+        return None
+    kernels = importlib.import_module("ergoloc.ergodic._compiled")
+    kind, a_mat, b_mat = form
+    return (kernels.sac_plan, {"linear": kernels.LINEAR, "unicycle": kernels.UNICYCLE}[kind],
+            np.ascontiguousarray(a_mat, dtype=float), np.ascontiguousarray(b_mat, dtype=float))
 
 
 def _positive(name: str, value) -> float:
@@ -153,6 +179,19 @@ class ErgodicSAC:
         whole horizon.  Default ``"shift"``.
     cost_scaling : {"elapsed", "normalized"}
         See the module docstring.  Default ``"elapsed"``.
+    insertions : int
+        Actions inserted per call: steps 1-7 run this many times, each pass
+        with the plan of the one before as its default control.  Default 2.
+    backend : {"auto", "numpy", "numba"}
+        Implementation of steps 1-7: the compiled kernel (extra ``fast``,
+        for models with a ``compiled_form``: the integrators and the
+        unicycle), numpy, or compiled when available (default).  The two
+        agree to rounding; a closed-loop run is deterministic on each.
+
+    Attributes
+    ----------
+    backend : str
+        The implementation in use, ``"numpy"`` or ``"numba"``.
     """
 
     def __init__(self, dynamics, basis, dt: float, *, horizon: float = 0.7, q: float = 1.0,
@@ -160,7 +199,8 @@ class ErgodicSAC:
                  barrier_weight: float = 100.0, barrier_margin: float = 0.05,
                  lambda0: float = 0.3, line_search_steps: int = 4, armijo: float = 0.1,
                  tau_window: tuple[float, float] | None = None,
-                 default_control: str = "shift", cost_scaling: str = "elapsed"):
+                 default_control: str = "shift", cost_scaling: str = "elapsed",
+                 insertions: int = 2, backend: str = "auto"):
         if dynamics.dim != basis.dim:
             raise ValueError(f"dynamics: explores {dynamics.dim} coordinates but the basis is "
                              f"{basis.dim}-D")
@@ -216,6 +256,13 @@ class ErgodicSAC:
         self._nominal = np.asarray(dynamics.nominal_control, dtype=float)
         if np.any(np.abs(self._nominal) > dynamics.u_max):
             raise ValueError("dynamics: nominal_control must lie within the input bounds u_max")
+        if isinstance(insertions, bool) or int(insertions) != insertions or insertions < 1:
+            raise ValueError(f"insertions: must be an integer >= 1, got {insertions!r}")
+        self.insertions = int(insertions)
+        self._kernel = _kernel_model(backend, dynamics, self.dt)
+        self.backend = "numpy" if self._kernel is None else "numba"
+        if self._kernel is not None:
+            self._kernel_arrays()
         self._clear(0.0)
 
     def _insertion_fractions(self) -> tuple[np.ndarray, np.ndarray]:
@@ -235,6 +282,7 @@ class ErgodicSAC:
         self._t = float(t0)
         self._plan = np.zeros((self.horizon_steps, self.dynamics.n_control))
         self._predicted: np.ndarray | None = None
+        self._insertions: list[dict] = []
 
     def reset(self, x0, t0: float = 0.0) -> None:
         """Start a new run at state ``x0`` (shape ``(n,)``) and time ``t0`` seconds.
@@ -372,10 +420,7 @@ class ErgodicSAC:
             Rollout of ``controls`` from the current state.
         controls : array_like, shape (N, m)
         """
-        xs = self._check_trajectory(states)
-        us = np.asarray(controls, dtype=float)
-        if us.shape != self._plan.shape:
-            raise ValueError(f"controls: must have shape {self._plan.shape}, got {us.shape}")
+        xs, us = self._check_trajectory(states), self._check_controls(controls)
         offset, weight, barrier = self._offset(self._target())
         _, forcing = self._cost_and_forcing(offset, weight, barrier, xs)
         return self.dynamics.costate(xs, us, self.dt, forcing)
@@ -400,7 +445,9 @@ class ErgodicSAC:
         """Control to hold over the next ``dt`` from state ``x`` (Algorithm 1).
 
         Records ``x`` in the history for ``dt`` seconds, plans over the
-        horizon and advances the controller's clock by ``dt``.
+        horizon (``insertions`` passes of steps 1-7, each with the plan of the
+        one before as default control) and advances the controller's clock by
+        ``dt``.
 
         Parameters
         ----------
@@ -413,49 +460,151 @@ class ErgodicSAC:
         """
         phik = self._target()
         x = self._check_state(x)
-        dyn, dt = self.dynamics, self.dt
-        self._stats.add(x[self._explore], dt)
+        self._stats.add(x[self._explore], self.dt)
         offset, weight, barrier = self._offset(phik)
+        if self._kernel is None:
+            plan, insertions = self._default_plan(), []
+            for _ in range(self.insertions):
+                plan, predicted, j, ell, action = self._insert(x, plan, offset, weight, barrier)
+                insertions.append(self._insertion_record(j, ell, action))
+        else:
+            plan, predicted, steps, ells, actions = self._insert_compiled(
+                x, self._default_plan(), offset, weight, barrier)
+            insertions = [self._insertion_record(*item) for item in zip(steps, ells, actions,
+                                                                         strict=True)]
+        self._plan = plan
+        self._predicted = predicted
+        self._insertions = insertions
+        self._t += self.dt
+        return plan[0].copy()
 
-        # 1-3: default rollout, c_k of past and future, adjoint.
-        u_def = self._default_plan()
-        states = dyn.rollout(x, u_def, dt)
-        cost0, forcing = self._cost_and_forcing(offset, weight, barrier, states)
-        rho = dyn.costate(states, u_def, dt, forcing)
+    def _insertion_record(self, j: int, ell: int, action: np.ndarray) -> dict:
+        return {"tau": self._t + (int(j) + 0.5) * self.dt,
+                "duration": 0.0 if ell < 0 else float(self._durations[j, ell]),
+                "action": np.array(action, dtype=float)}
 
-        # 4: u_* = (g g^T + R)^-1 g (g.u_def + alpha_d) with g = h^T rho (Sherman-Morrison).
-        g = dyn.control_gradient(states[:-1], rho[1:])
+    @property
+    def last_insertions(self) -> list[dict]:
+        """The actions inserted by the last :meth:`control` call, one dict per pass.
+
+        ``tau`` is the application time (seconds, the centre of the chosen
+        step), ``duration`` the applied duration ``lambda`` (0 when the line
+        search kept the default control) and ``action`` the saturated
+        ``u_*(tau)``, shape ``(m,)``.
+        """
+        return [dict(item, action=item["action"].copy()) for item in self._insertions]
+
+    def optimal_controls(self, states, controls) -> np.ndarray:
+        """``u_*(t)`` of step 4 along a predicted trajectory, one row per step, shape ``(N, m)``.
+
+        ``u_* = (Omega + R^T)^-1 [Omega u_def + h^T rho alpha_d]`` with the
+        step sensitivities ``g_j`` in place of ``h^T rho``, evaluated with
+        Sherman-Morrison (module docstring).
+
+        Parameters
+        ----------
+        states : array_like, shape (N + 1, n)
+            Rollout of ``controls`` from the current state.
+        controls : array_like, shape (N, m)
+            The default control ``u_def``.
+        """
+        xs, us = self._check_trajectory(states), self._check_controls(controls)
+        offset, weight, barrier = self._offset(self._target())
+        cost0, forcing = self._cost_and_forcing(offset, weight, barrier, xs)
+        g = self._sensitivity(xs, us, forcing)
+        return self._u_star(g, us, cost0)
+
+    def mode_insertion_gradient(self, states, controls, actions) -> np.ndarray:
+        """``dJ/dlambda`` of inserting ``actions[j]`` at step ``j``, shape ``(N,)``.
+
+        The discrete form of ``rho^T (f(x, u_A) - f(x, u_def))``: the
+        derivative, at ``lambda = 0``, of the cost of the plan whose step
+        ``j`` holds ``u_def + (lambda / dt) (u_A - u_def)``, i.e.
+        ``g_j . (u_A - u_def_j)``.
+
+        Parameters
+        ----------
+        states : array_like, shape (N + 1, n)
+            Rollout of ``controls`` from the current state.
+        controls : array_like, shape (N, m)
+        actions : array_like, shape (N, m)
+        """
+        xs, us = self._check_trajectory(states), self._check_controls(controls)
+        acts = np.asarray(actions, dtype=float)
+        if acts.shape != us.shape:
+            raise ValueError(f"actions: must have shape {us.shape}, got {acts.shape}")
+        offset, weight, barrier = self._offset(self._target())
+        _, forcing = self._cost_and_forcing(offset, weight, barrier, xs)
+        return (self._sensitivity(xs, us, forcing) * (acts - us)).sum(axis=1)
+
+    def _check_controls(self, controls) -> np.ndarray:
+        us = np.asarray(controls, dtype=float)
+        if us.shape != self._plan.shape:
+            raise ValueError(f"controls: must have shape {self._plan.shape}, got {us.shape}")
+        return us
+
+    def _sensitivity(self, states, controls, forcing) -> np.ndarray:
+        """``g_j = (1/dt) dPhi/du_j^T rho_{j+1}`` along a rollout, shape ``(N, m)``."""
+        rho = self.dynamics.costate(states, controls, self.dt, forcing)
+        return self.dynamics.step_control_gradient(states[:-1], controls, rho[1:], self.dt)
+
+    def _u_star(self, g: np.ndarray, u_def: np.ndarray, cost0: float) -> np.ndarray:
+        """Step 4 by Sherman-Morrison: ``R^-1 g (g.u_def + alpha_d) / (1 + g^T R^-1 g)``."""
         w = g @ self._r_inv
         alpha_d = -self.alpha_gain * cost0
-        u_star = w * (((g * u_def).sum(axis=1) + alpha_d) / (1.0 + (g * w).sum(axis=1)))[:, None]
+        return w * (((g * u_def).sum(axis=1) + alpha_d) / (1.0 + (g * w).sum(axis=1)))[:, None]
 
+    def _insert(self, x, u_def, offset, weight, barrier):
+        """Steps 1-7 in numpy: ``(plan, predicted, j, ell, action)``, ``ell = -1`` when the
+        default control is kept."""
+        dyn, dt = self.dynamics, self.dt
+        # 1-3: default rollout, c_k of past and future, adjoint; 4: u_*.
+        states = dyn.rollout(x, u_def, dt)
+        cost0, forcing = self._cost_and_forcing(offset, weight, barrier, states)
+        g = self._sensitivity(states, u_def, forcing)
+        u_star = self._u_star(g, u_def, cost0)
         # 5: tau = argmin of the mode insertion gradient; 6: saturate.
         dj_dlambda = (g * (u_star - u_def)).sum(axis=1)
         j = self._tau_lo + int(np.argmin(dj_dlambda[self._tau_lo:self._tau_hi]))
         action = np.minimum(np.maximum(u_star[j], -dyn.u_max), dyn.u_max)
         slope = float(g[j] @ (action - u_def[j]))
-
+        if not slope < 0:
+            return u_def, states, j, -1, action
         # 7: line search on the application duration, all candidates in one batch; a
         # candidate may not predict a larger excursion out of the box than u_def.
-        plan, predicted = u_def, states
-        if slope < 0:
-            trials = u_def + self._fractions[j][:, :, None] * (action - u_def)
-            trial_states = dyn.rollout_batch(x, trials, dt)
-            trial_pos = trial_states[:, 1:, self._explore]
-            trial_cost = self._cost(offset, weight, barrier, trial_pos)
-            excursion = self._excursion(states[1:, self._explore])
-            trial_excursion = self._excursion(trial_pos)
-            bound = cost0 + (self.armijo * slope) * self._durations[j]
-            passed = np.flatnonzero((trial_cost <= bound) & (trial_excursion <= excursion))
-            if passed.size:
-                choice = int(passed[0])
-            elif trial_excursion.min() < excursion:
-                choice = int(np.argmin(trial_excursion))
-            else:
-                choice = None
-            if choice is not None:
-                plan, predicted = trials[choice], trial_states[choice]
-        self._plan = plan
-        self._predicted = predicted
-        self._t += dt
-        return plan[0].copy()
+        trials = u_def + self._fractions[j][:, :, None] * (action - u_def)
+        trial_states = dyn.rollout_batch(x, trials, dt)
+        trial_pos = trial_states[:, 1:, self._explore]
+        trial_cost = self._cost(offset, weight, barrier, trial_pos)
+        excursion = self._excursion(states[1:, self._explore])
+        trial_excursion = self._excursion(trial_pos)
+        bound = cost0 + (self.armijo * slope) * self._durations[j]
+        passed = np.flatnonzero((trial_cost <= bound) & (trial_excursion <= excursion))
+        if passed.size:
+            ell = int(passed[0])
+        elif trial_excursion.min() < excursion:
+            ell = int(np.argmin(trial_excursion))
+        else:
+            return u_def, states, j, -1, action
+        return trials[ell], trial_states[ell], j, ell, action
+
+    def _insert_compiled(self, x, u_def, offset, weight, barrier):
+        """All passes of steps 1-7 by the compiled kernel: the plan, its prediction, and per
+        pass the step of ``tau``, the duration index and the action."""
+        kernel, kind, a_mat, b_mat = self._kernel
+        self._kernel_params[1:3] = weight, barrier
+        return kernel(kind, a_mat, b_mat, x, np.ascontiguousarray(u_def), *self._kernel_basis,
+                      np.ascontiguousarray(offset), self._kernel_params, *self._kernel_search)
+
+    def _kernel_arrays(self) -> None:
+        """The arrays the compiled step reads (``_compiled.sac_plan``), built once."""
+        basis, side = self.basis, self.basis.upper - self.basis.lower
+        box = np.stack([basis.lower, np.pi / side, self._inner_lower, self._inner_upper,
+                        basis.lower, basis.upper])
+        self._kernel_basis = (np.asarray(self.dynamics.explore_index, dtype=np.int64), box,
+                              1.0 / basis.hk, np.ascontiguousarray(basis.lambda_k))
+        self._kernel_params = np.array([self.dt, 0.0, 0.0, self.alpha_gain, self.armijo])
+        ints = np.array([self._tau_lo, self._tau_hi, self.barrier_weight > 0, basis.n_coeffs,
+                         self.insertions], dtype=np.int64)
+        self._kernel_search = (np.ascontiguousarray(self._r_inv), self.dynamics.u_max,
+                               self._fractions, self._durations, ints)
