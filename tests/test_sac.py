@@ -3,6 +3,7 @@ import pytest
 
 from ergoloc.dynamics import ControlAffine, DoubleIntegrator, SingleIntegrator, Unicycle
 from ergoloc.ergodic import CosineBasis, ErgodicSAC, ergodic_metric
+from ergoloc.ergodic import sac as sac_module
 
 
 def blob_target(basis, centre, spread, seed=0):
@@ -198,6 +199,7 @@ def test_invalid_use_and_parameters():
 
 
 @pytest.mark.parametrize("params", [{"default_control": "nominal"}, {"tau_window": (0.0, 0.3)},
+                                    {"backend": "numpy"}, {"insertions": 1},
                                     {"R": [5.0, 20.0], "line_search_steps": 0}])
 def test_alternative_settings_also_cover(params):
     basis = CosineBasis([0, 0], [1, 1], 10)
@@ -260,3 +262,128 @@ def test_unicycle_stays_inside_when_the_target_lies_on_a_wall(centre, dt):
     for _ in range(int(round(60 / dt))):
         x = dyn.step(x, ctrl.control(x), dt)
         assert np.all((x[:2] >= 0) & (x[:2] <= 1.2)), x
+
+
+# --- issue 10: the mode insertion gradient and the choice of tau ----------------------------
+EXACT_MODELS = [(DoubleIntegrator(2), 0.1), (SingleIntegrator(2), 0.1), (Unicycle(), 0.05)]
+
+
+def controller_on(dyn, dt, steps=20, **params):
+    """A controller with some history on a blob target, and the state it reached."""
+    basis = CosineBasis([0.0, 0.0], [1.0, 1.0], 8)
+    ctrl = ErgodicSAC(dyn, basis, dt, **params)
+    ctrl.set_target(blob_target(basis, [0.6, 0.4], 0.15))
+    x = dyn.initial_state([0.3, 0.5])
+    ctrl.reset(x)
+    for _ in range(steps):
+        x = dyn.step(x, ctrl.control(x), dt)
+    return ctrl, x
+
+
+def inserted(controls, step, action, duration, dt):
+    """``controls`` with ``action`` applied for ``duration <= dt`` inside ``step``."""
+    out = controls.copy()
+    out[step] += (duration / dt) * (action - controls[step])
+    return out
+
+
+@pytest.mark.parametrize(("dyn", "dt"), EXACT_MODELS, ids=["di2", "si2", "unicycle"])
+def test_mode_insertion_gradient_matches_finite_differences_of_the_cost(dyn, dt):
+    ctrl, x = controller_on(dyn, dt)
+    rng = np.random.default_rng(3)
+    controls = rng.uniform(-0.5, 0.5, (ctrl.horizon_steps, dyn.n_control)) * dyn.u_max
+    actions = rng.uniform(-1, 1, controls.shape) * dyn.u_max
+    states = dyn.rollout(x, controls, dt)
+    slope = ctrl.mode_insertion_gradient(states, controls, actions)
+    eps = 1e-6 * dt
+    fd = [(ctrl.trajectory_cost(dyn.rollout(x, inserted(controls, j, actions[j], eps, dt), dt))
+           - ctrl.trajectory_cost(dyn.rollout(x, inserted(controls, j, actions[j], -eps, dt),
+                                              dt))) / (2 * eps)
+          for j in range(ctrl.horizon_steps)]
+    np.testing.assert_allclose(slope, fd, rtol=1e-5, atol=1e-8 * np.abs(fd).max())
+    assert np.abs(fd).max() > 1e-3  # the cost really depends on the insertion
+
+
+@pytest.mark.parametrize("backend", ["numpy", "auto"])
+@pytest.mark.parametrize("window", [None, (0.2, 0.5)])
+def test_tau_minimizes_the_mode_insertion_gradient_of_u_star(backend, window):
+    dyn, dt = DoubleIntegrator(2), 0.1
+    ctrl, x = controller_on(dyn, dt, tau_window=window, insertions=1, backend=backend)
+    t0 = ctrl.t
+    u_def = np.vstack([ctrl.plan[1:], dyn.nominal_control])
+    ctrl.control(x)  # records x, as the planner does before it plans
+    states = dyn.rollout(x, u_def, dt)
+    u_star = ctrl.optimal_controls(states, u_def)
+    # dJ/dlambda of u_* at each step by finite differences of the cost: tau is their argmin.
+    eps = 1e-6 * dt
+    fd = np.array([(ctrl.trajectory_cost(dyn.rollout(x, inserted(u_def, j, u_star[j], eps, dt),
+                                                     dt))
+                    - ctrl.trajectory_cost(states)) / eps for j in range(ctrl.horizon_steps)])
+    lo, hi = (0, ctrl.horizon_steps) if window is None else (2, 5)
+    best = lo + int(np.argmin(fd[lo:hi]))
+    [insertion] = ctrl.last_insertions
+    assert insertion["tau"] == pytest.approx(t0 + (best + 0.5) * dt)
+    np.testing.assert_allclose(insertion["action"], np.clip(u_star[best], -1, 1), atol=1e-12)
+    assert insertion["duration"] > 0 and fd[best] < 0
+    assert ctrl.trajectory_cost(ctrl.predicted_states) < ctrl.trajectory_cost(states)
+
+
+def test_each_insertion_pass_lowers_the_predicted_cost():
+    dyn, dt = DoubleIntegrator(2), 0.1
+    one, x = controller_on(dyn, dt, insertions=1)
+    two, _ = controller_on(dyn, dt, insertions=1)
+    two.insertions = 2
+    one.control(x)
+    two.control(x)
+    assert len(two.last_insertions) == 2
+    first, again = two.last_insertions[0], one.last_insertions[0]
+    assert first["tau"] == again["tau"] and first["duration"] == again["duration"]
+    np.testing.assert_allclose(first["action"], again["action"], atol=1e-12)
+    assert two.trajectory_cost(two.predicted_states) < one.trajectory_cost(one.predicted_states)
+
+
+# --- the compiled step ----------------------------------------------------------------------
+needs_numba = pytest.mark.skipif(not sac_module.HAVE_NUMBA,
+                                 reason="the compiled step needs the extra 'fast' (numba)")
+LOCKSTEP_CASES = [(DoubleIntegrator(2), [1.0, 1.0], 0.1, {}),
+                  (DoubleIntegrator(3), [1.0, 1.0, 1.0], 0.1, {"window": 5.0}),
+                  (SingleIntegrator(2), [1.2, 0.8], 0.05, {"cost_scaling": "normalized"}),
+                  (Unicycle(), [1.0, 1.0], 0.05, {"tau_window": (0.1, 0.4)})]
+
+
+@needs_numba
+@pytest.mark.parametrize(("dyn", "upper", "dt", "params"), LOCKSTEP_CASES,
+                         ids=["di2", "di3", "si2", "unicycle"])
+def test_the_compiled_step_plans_what_numpy_plans(dyn, upper, dt, params):
+    basis = CosineBasis(np.zeros(len(upper)), upper, 6 if len(upper) == 3 else 10)
+    target = blob_target(basis, 0.6 * basis.upper, 0.15)
+    ref, fast = (ErgodicSAC(dyn, basis, dt, backend=b, **params) for b in ("numpy", "numba"))
+    assert (ref.backend, fast.backend) == ("numpy", "numba")
+    x = dyn.initial_state(0.3 * basis.upper)
+    for ctrl in (ref, fast):
+        ctrl.set_target(target)
+        ctrl.reset(x)
+    for _ in range(150):  # both see the numpy run's states
+        u = ref.control(x)
+        fast.control(x)
+        np.testing.assert_allclose(fast.plan, ref.plan, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(fast.predicted_states, ref.predicted_states, rtol=0,
+                                   atol=1e-10)
+        assert [i["tau"] for i in fast.last_insertions] == [i["tau"] for i in
+                                                             ref.last_insertions]
+        x = dyn.confine(dyn.step(x, u, dt), basis.lower, basis.upper)
+    assert fast.metric == pytest.approx(ref.metric, rel=1e-10)
+
+
+def test_backend_is_validated_and_generic_models_use_numpy():
+    basis = CosineBasis([0, 0], [1, 1], 5)
+    with pytest.raises(ValueError, match="^backend:"):
+        ErgodicSAC(DoubleIntegrator(2), basis, 0.1, backend="gpu")
+    assert ErgodicSAC(DampedPoint(), basis, 0.1).backend == "numpy"
+    assert ErgodicSAC(DoubleIntegrator(2), basis, 0.1, backend="numpy").backend == "numpy"
+    if sac_module.HAVE_NUMBA:
+        with pytest.raises(ValueError, match="^backend: no compiled step"):
+            ErgodicSAC(DampedPoint(), basis, 0.1, backend="numba")
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="^insertions:"):
+            ErgodicSAC(DoubleIntegrator(2), basis, 0.1, insertions=bad)

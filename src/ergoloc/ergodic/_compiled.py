@@ -39,10 +39,10 @@ def _tables(point, box, n_coeffs, cos, sin):
     for d in range(point.size):
         theta = (point[d] - box[_LOWER, d]) * box[_SCALE, d]
         c1, s1 = math.cos(theta), math.sin(theta)
-        cos[d, 0], sin[d, 0] = 1.0, 0.0
-        for k in range(1, n_coeffs):
-            cos[d, k] = cos[d, k - 1] * c1 - sin[d, k - 1] * s1
-            sin[d, k] = sin[d, k - 1] * c1 + cos[d, k - 1] * s1
+        c, s = 1.0, 0.0
+        for k in range(n_coeffs):
+            cos[d, k], sin[d, k] = c, s
+            c, s = c * c1 - s * s1, s * c1 + c * s1
 
 
 @_jit
@@ -69,19 +69,30 @@ def _add_values(weight, cos, inv_hk, total):
     (for ``v = 2`` one ``K x K`` product of the two axes' tables)."""
     n_points, v, n_coeffs = cos.shape
     if v == 2:
-        for a in range(n_coeffs):
-            for b in range(n_coeffs):
-                acc = 0.0
-                for j in range(n_points):
-                    acc += cos[j, 0, a] * cos[j, 1, b]
-                i = a * n_coeffs + b
-                total[i] += weight * (acc * inv_hk[i])
+        acc = np.zeros(total.size)
+        for j in range(n_points):
+            for a in range(n_coeffs):
+                head, row = cos[j, 0, a], a * n_coeffs
+                for b in range(n_coeffs):
+                    acc[row + b] += head * cos[j, 1, b]
+        for i in range(total.size):
+            total[i] += weight * (acc[i] * inv_hk[i])
         return
     buf = np.empty(total.size)
     for j in range(n_points):
         _outer(cos[j], -1, cos[j, 0], buf)
         for i in range(total.size):
             total[i] += weight * (buf[i] * inv_hk[i])
+
+
+@_jit
+def basis_values(point, box, inv_hk, n_coeffs):
+    """``F_k`` at one point ``(v,)``, shape ``(n,)`` (:meth:`CosineBasis.evaluate`)."""
+    cos, sin = np.empty((1, point.size, n_coeffs)), np.empty((1, point.size, n_coeffs))
+    _tables(point, box, n_coeffs, cos[0], sin[0])
+    out = np.zeros(inv_hk.size)
+    _add_values(1.0, cos, inv_hk, out)
+    return out
 
 
 @_jit
@@ -97,14 +108,17 @@ def _series_gradients(coeffs, cos, sin, box, out):
             for k in range(n_coeffs):
                 dtab[d, k] = -(k * box[_SCALE, d]) * sin[j, d, k]
         if v == 2:
-            gx, gy = 0.0, 0.0
+            gx = 0.0
+            col = np.zeros(n_coeffs)
             for a in range(n_coeffs):
-                row, col = 0.0, 0.0
+                row, head = 0.0, cos[j, 0, a]
                 for b in range(n_coeffs):
                     row += grid[a, b] * cos[j, 1, b]
-                    col += grid[b, a] * cos[j, 0, b]
+                    col[b] += grid[a, b] * head
                 gx += dtab[0, a] * row
-                gy += dtab[1, a] * col
+            gy = 0.0
+            for b in range(n_coeffs):
+                gy += dtab[1, b] * col[b]
             out[j, 0], out[j, 1] = gx, gy
             continue
         for d in range(v):

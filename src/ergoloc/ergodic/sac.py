@@ -22,10 +22,13 @@ sampling time ``t_i`` with state ``x_i``:
    ``J(lambda) <= J + armijo lambda dJ/dlambda``.
 
 The action ``u_*(tau)`` replaces the plan on ``[tau - lambda/2, tau + lambda/2]``
-for the longest ``lambda`` that passes the test (all candidates are simulated
-in one batch; if none passes, the default plan is kept); the control returned
-for the next ``dt`` is the first step of that plan, and the plan becomes the
-next default control.
+for the longest ``lambda`` that passes the test (if none passes, the default
+plan is kept).  Steps 1-7 then run again (``insertions`` passes in all, two
+by default) with that plan as the default control, so that each sampling
+time inserts up to two actions; the control returned for the next ``dt`` is
+the first step of the final plan, and the plan becomes the next default
+control.  :attr:`ErgodicSAC.last_insertions` reports ``tau``, ``lambda`` and
+the action of each pass.
 
 Staying inside.  The barrier is soft, and a quadratic penalty is weak for
 small violations, so the line search also compares the largest predicted
@@ -39,9 +42,14 @@ Discretization: the plan is piecewise constant on steps of ``dt`` (a step
 partly covered by the action gets the time average of the two controls);
 ``c_k`` of the future are the states at the ends of the ``N = T/dt`` steps,
 each weighted by ``dt``; the adjoint is the exact discrete adjoint of the
-rollout (``rho_j = dJ/dx_j``), and the sensitivity of the cost to the control
-of step ``j`` is ``g_j = h(x_j)^T rho_{j+1}``, a rate per unit time, so ``R``
-and ``alpha_gain`` do not depend on ``dt``.  With ``Omega = g g^T`` step 4
+rollout (``rho_j = dJ/dx_j``).  In place of ``h(x)^T rho`` steps 4-5 use the
+sensitivity of the cost to the control of step ``j``,
+``g_j = (1/dt) dPhi/du(x_j, u_j)^T rho_{j+1}`` (``step_control_gradient`` of
+the model), a rate per unit time, so ``R`` and ``alpha_gain`` do not depend
+on ``dt``; it tends to ``h(x_j)^T rho_{j+1}`` as ``dt -> 0`` and makes
+``g_j . (u_A - u_def_j)`` the exact derivative of the discrete cost with
+respect to ``lambda`` for an action inside step ``j``
+(:meth:`ErgodicSAC.mode_insertion_gradient`).  With ``Omega = g g^T`` step 4
 reduces (Sherman-Morrison) to ``u_* = R^-1 g (g.u_def + alpha_d) / (1 + g^T R^-1 g)``.
 
 Cost scaling.  With the ``1/T``-normalized metric of Eq. 3 the cost, and with
@@ -60,15 +68,29 @@ with ``s = 1`` ("elapsed") or ``1/D^2`` ("normalized") and the barrier ``b`` of
 multiple of ``D sqrt(s)``, so the barrier is scaled alike and keeps the robot
 inside however poor the coverage is.
 
+Implementations.  Steps 1-7 run in numpy for any model, or as one compiled
+kernel (:mod:`ergoloc.ergodic._compiled`, optional extra ``fast``) for the
+models with a ``compiled_form``: the integrators (exact linear steps) and
+the unicycle (exact arcs).  Both compute the same plans up to rounding; a
+discrete choice (``tau``, the accepted ``lambda``) can still flip on a
+near tie, so closed-loop runs may part after many steps, each path being
+deterministic on its own.
+
 Defaults, chosen by measurement on ``benchmarks/bench_ergodic.py`` (2-D double
 integrator, dt = 0.1 s, |u| <= 1, Gaussian-mixture target, mean score over
-five starts after 20 s / 100 s): the defaults give 0.0038 / 0.00031
-(dt = 0.05 s: 0.0031 / 0.00028).  Changing one setting: horizon 0.5 s
-0.0065 / 0.00039, 1.0 s 0.0079 / 0.00060; R = 1: 0.0051 / 0.00038, R = 100:
-0.0084 / 0.00051; alpha_gain 5: 0.0060, 40: 0.0054; lambda0 0.2 or 0.5 s:
+five starts after 20 s / 100 s): the defaults give 0.0025 / 0.00027 in numpy
+and 0.0028 / 0.00023 compiled (one insertion per step: 0.0044 / 0.00035,
+three: 0.0030 / 0.00032; two with the first-order ``h^T rho`` in place of
+``g``: 0.0032 / 0.00029).  Changing one setting (numpy, two insertions):
+R = 5: 0.0036 / 0.00031, R = 20: 0.0040 / 0.00024; alpha_gain 10:
+0.0034 / 0.00025, 25: 0.0040 / 0.00029.  With one insertion (earlier
+measurements): horizon 0.5 s 0.0065 / 0.00039, 1.0 s 0.0079 / 0.00060;
+R = 1: 0.0051 / 0.00038, R = 100: 0.0084 / 0.00051; lambda0 0.2 or 0.5 s:
 0.0041; armijo 0.01: 0.0051 / 0.00044; barrier_weight 30 or 300: 0.0042 or
 0.0050; ``cost_scaling="normalized"``: 0.40 / 0.37, and with R = 1e-7
-0.0064 / 0.00061.
+0.0064 / 0.00061.  Closed-loop runs are chaotic: one start's score moves by
+some 20 % under any small change, so only differences well above that are
+taken as real.
 
 Recommended import::
 
@@ -95,7 +117,7 @@ HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
 
 def _kernel_model(backend: str, dynamics, dt: float):
-    """``(kernel, kind, A_d, B_d)`` of the compiled step for ``dynamics``, or ``None`` for
+    """``(step, values, kind, A_d, B_d)`` of the compiled step for ``dynamics``, or ``None`` for
     the numpy step.  ``dynamics.compiled_form(dt)``, where defined, names the model family
     and its matrices (see :mod:`ergoloc.ergodic._compiled`)."""
     if backend not in BACKENDS:
@@ -109,7 +131,8 @@ def _kernel_model(backend: str, dynamics, dt: float):
         return None
     kernels = importlib.import_module("ergoloc.ergodic._compiled")
     kind, a_mat, b_mat = form
-    return (kernels.sac_plan, {"linear": kernels.LINEAR, "unicycle": kernels.UNICYCLE}[kind],
+    family = {"linear": kernels.LINEAR, "unicycle": kernels.UNICYCLE}[kind]
+    return (kernels.sac_plan, kernels.basis_values, family,
             np.ascontiguousarray(a_mat, dtype=float), np.ascontiguousarray(b_mat, dtype=float))
 
 
@@ -262,6 +285,7 @@ class ErgodicSAC:
         self._kernel = _kernel_model(backend, dynamics, self.dt)
         self.backend = "numpy" if self._kernel is None else "numba"
         if self._kernel is not None:
+            self._kernel_values = self._kernel[1]
             self._kernel_arrays()
         self._clear(0.0)
 
@@ -282,7 +306,7 @@ class ErgodicSAC:
         self._t = float(t0)
         self._plan = np.zeros((self.horizon_steps, self.dynamics.n_control))
         self._predicted: np.ndarray | None = None
-        self._insertions: list[dict] = []
+        self._insertions: tuple[float, list] = (self._t, [])
 
     def reset(self, x0, t0: float = 0.0) -> None:
         """Start a new run at state ``x0`` (shape ``(n,)``) and time ``t0`` seconds.
@@ -354,7 +378,7 @@ class ErgodicSAC:
         if arr.shape != (self.dynamics.n_state,):
             raise ValueError(f"{name}: must have shape ({self.dynamics.n_state},), got "
                              f"{arr.shape}")
-        if not np.all(np.isfinite(arr)):
+        if not np.isfinite(arr).all():
             raise ValueError(f"{name}: must be finite")
         return arr
 
@@ -460,28 +484,26 @@ class ErgodicSAC:
         """
         phik = self._target()
         x = self._check_state(x)
-        self._stats.add(x[self._explore], self.dt)
-        offset, weight, barrier = self._offset(phik)
         if self._kernel is None:
+            self._stats.add(x[self._explore], self.dt)
+            offset, weight, barrier = self._offset(phik)
             plan, insertions = self._default_plan(), []
             for _ in range(self.insertions):
                 plan, predicted, j, ell, action = self._insert(x, plan, offset, weight, barrier)
-                insertions.append(self._insertion_record(j, ell, action))
+                insertions.append((j, ell, action))
         else:
-            plan, predicted, steps, ells, actions = self._insert_compiled(
-                x, self._default_plan(), offset, weight, barrier)
-            insertions = [self._insertion_record(*item) for item in zip(steps, ells, actions,
-                                                                         strict=True)]
+            _, box, inv_hk, _ = self._kernel_basis
+            self._stats.add_evaluated(self._kernel_values(x[self._explore], box, inv_hk,
+                                                          self.basis.n_coeffs), self.dt)
+            offset, weight, barrier = self._offset(phik)
+            plan, predicted, *insertions = self._insert_compiled(x, self._default_plan(), offset,
+                                                                 weight, barrier)
+            insertions = list(zip(*insertions, strict=True))
         self._plan = plan
         self._predicted = predicted
-        self._insertions = insertions
+        self._insertions = (self._t, insertions)
         self._t += self.dt
         return plan[0].copy()
-
-    def _insertion_record(self, j: int, ell: int, action: np.ndarray) -> dict:
-        return {"tau": self._t + (int(j) + 0.5) * self.dt,
-                "duration": 0.0 if ell < 0 else float(self._durations[j, ell]),
-                "action": np.array(action, dtype=float)}
 
     @property
     def last_insertions(self) -> list[dict]:
@@ -492,7 +514,10 @@ class ErgodicSAC:
         search kept the default control) and ``action`` the saturated
         ``u_*(tau)``, shape ``(m,)``.
         """
-        return [dict(item, action=item["action"].copy()) for item in self._insertions]
+        t0, insertions = self._insertions
+        return [{"tau": t0 + (int(j) + 0.5) * self.dt,
+                 "duration": 0.0 if ell < 0 else float(self._durations[j, ell]),
+                 "action": np.array(action, dtype=float)} for j, ell, action in insertions]
 
     def optimal_controls(self, states, controls) -> np.ndarray:
         """``u_*(t)`` of step 4 along a predicted trajectory, one row per step, shape ``(N, m)``.
@@ -591,8 +616,9 @@ class ErgodicSAC:
     def _insert_compiled(self, x, u_def, offset, weight, barrier):
         """All passes of steps 1-7 by the compiled kernel: the plan, its prediction, and per
         pass the step of ``tau``, the duration index and the action."""
-        kernel, kind, a_mat, b_mat = self._kernel
+        kernel, _, kind, a_mat, b_mat = self._kernel
         self._kernel_params[1:3] = weight, barrier
+        self._kernel_search[-1][4] = self.insertions
         return kernel(kind, a_mat, b_mat, x, np.ascontiguousarray(u_def), *self._kernel_basis,
                       np.ascontiguousarray(offset), self._kernel_params, *self._kernel_search)
 

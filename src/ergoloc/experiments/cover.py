@@ -12,7 +12,8 @@ Outputs of :func:`run_cover` in the run directory:
 - ``metrics.json``: ``ergodic_metric`` (Eq. 3 of the whole trajectory, every
   visited state weighted by ``dt``, against the target's ``phi_k``),
   ``steps``, ``step_ms_median`` and ``step_ms_p95`` (controller time per
-  step) and the run settings;
+  step), ``backend`` (the implementation of the control step, ``numpy`` or
+  the compiled ``numba``) and the run settings;
 - ``coverage.png``: the density with the trajectory over it.
 
 The built-in example density is a three-component Gaussian mixture on
@@ -276,6 +277,7 @@ def run_cover(out, density=None, lower=None, upper=None, dynamics: str = "double
         "seed": int(seed),
         "n_coeffs": int(n_coeffs),
         "density_shape": list(dens.shape),
+        "backend": controller.backend,
     }
     with run_directory(out, overwrite=overwrite) as tmp:
         write_csv(tmp / "trajectory.csv", header, table)
