@@ -104,8 +104,10 @@ def cover_runs(dynamics: str, backend: str, tmp: Path) -> dict:
                            for t in CHECKPOINTS}
     for i, start in enumerate(STARTS):
         out = tmp / f"{dynamics}-{backend}-{i}"
-        metrics = run_cover(out, dynamics=dynamics, dt=DT, duration=DURATION, x0=start,
-                            n_coeffs=N_COEFFS, backend=backend)
+        # u_max None: the model's own bounds, as the command line without --u-max (1 for the
+        # double integrator; speed 1 and turn rate 3 rad/s for the unicycle).
+        metrics = run_cover(out, dynamics=dynamics, dt=DT, u_max=None, duration=DURATION,
+                            x0=start, n_coeffs=N_COEFFS, backend=backend)
         step_ms.append(metrics["step_ms_median"])
         t, positions = read_trajectory(out / "trajectory.csv")
         for c in CHECKPOINTS:

@@ -9,10 +9,16 @@ families of models:
   whose Jacobians are ``A_d`` and ``B_d``;
 - ``UNICYCLE``: the exact arc step of :class:`ergoloc.dynamics.Unicycle`.
 
+:func:`basis_values` is :meth:`ergoloc.ergodic.CosineBasis.evaluate` at one
+point.
+
 The cosine tables ``cos(k theta)``, ``sin(k theta)`` of each point are built
-by the angle-addition recurrence from one ``cos`` and one ``sin`` per axis,
-so the two paths differ only by rounding (tested to ``1e-12``).  Compiled
-code is cached on disk.
+by the angle-addition recurrence from one ``cos`` and one ``sin`` per axis;
+on a plane the basis sums are ``K x K`` products of the two axes' tables,
+in any dimension products over the C-ordered index.  The two paths differ
+by rounding and the order of sums only (plans tested equal to ``1e-10``).
+Compiled code is cached on disk, so only the first run after an install
+pays the compile time.
 """
 
 from __future__ import annotations

@@ -487,9 +487,10 @@ class ErgodicSAC:
         if self._kernel is None:
             self._stats.add(x[self._explore], self.dt)
             offset, weight, barrier = self._offset(phik)
-            plan, insertions = self._default_plan(), []
+            plan, predicted, insertions = self._default_plan(), None, []
             for _ in range(self.insertions):
-                plan, predicted, j, ell, action = self._insert(x, plan, offset, weight, barrier)
+                plan, predicted, j, ell, action = self._insert(x, plan, predicted, offset, weight,
+                                                               barrier)
                 insertions.append((j, ell, action))
         else:
             _, box, inv_hk, _ = self._kernel_basis
@@ -579,12 +580,14 @@ class ErgodicSAC:
         alpha_d = -self.alpha_gain * cost0
         return w * (((g * u_def).sum(axis=1) + alpha_d) / (1.0 + (g * w).sum(axis=1)))[:, None]
 
-    def _insert(self, x, u_def, offset, weight, barrier):
+    def _insert(self, x, u_def, states, offset, weight, barrier):
         """Steps 1-7 in numpy: ``(plan, predicted, j, ell, action)``, ``ell = -1`` when the
-        default control is kept."""
+        default control is kept.  ``states``: the rollout of ``u_def`` if known (the
+        prediction of the pass before), else ``None``."""
         dyn, dt = self.dynamics, self.dt
         # 1-3: default rollout, c_k of past and future, adjoint; 4: u_*.
-        states = dyn.rollout(x, u_def, dt)
+        if states is None:
+            states = dyn.rollout(x, u_def, dt)
         cost0, forcing = self._cost_and_forcing(offset, weight, barrier, states)
         g = self._sensitivity(states, u_def, forcing)
         u_star = self._u_star(g, u_def, cost0)
@@ -617,7 +620,8 @@ class ErgodicSAC:
         """All passes of steps 1-7 by the compiled kernel: the plan, its prediction, and per
         pass the step of ``tau``, the duration index and the action."""
         kernel, _, kind, a_mat, b_mat = self._kernel
-        self._kernel_params[1:3] = weight, barrier
+        # The settings are read on every call, as the numpy step does.
+        self._kernel_params[1:] = weight, barrier, self.alpha_gain, self.armijo
         self._kernel_search[-1][4] = self.insertions
         return kernel(kind, a_mat, b_mat, x, np.ascontiguousarray(u_def), *self._kernel_basis,
                       np.ascontiguousarray(offset), self._kernel_params, *self._kernel_search)
@@ -629,7 +633,7 @@ class ErgodicSAC:
                         basis.lower, basis.upper])
         self._kernel_basis = (np.asarray(self.dynamics.explore_index, dtype=np.int64), box,
                               1.0 / basis.hk, np.ascontiguousarray(basis.lambda_k))
-        self._kernel_params = np.array([self.dt, 0.0, 0.0, self.alpha_gain, self.armijo])
+        self._kernel_params = np.array([self.dt, 0.0, 0.0, 0.0, 0.0])
         ints = np.array([self._tau_lo, self._tau_hi, self.barrier_weight > 0, basis.n_coeffs,
                          self.insertions], dtype=np.int64)
         self._kernel_search = (np.ascontiguousarray(self._r_inv), self.dynamics.u_max,
