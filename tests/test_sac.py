@@ -131,11 +131,12 @@ def test_target_can_change_during_a_run():
     assert ctrl.statistics.duration <= 10.0 + 1e-9
 
 
-def test_runs_are_repeatable_bit_for_bit():
+@pytest.mark.parametrize("backend", ["numpy", "auto"])
+def test_runs_are_repeatable_bit_for_bit(backend):
     def run():
         basis = CosineBasis([0, 0], [1, 1], 10)
         dyn = DoubleIntegrator(2)
-        ctrl = ErgodicSAC(dyn, basis, 0.1)
+        ctrl = ErgodicSAC(dyn, basis, 0.1, backend=backend)
         ctrl.set_target(blob_target(basis, [0.5, 0.5], 0.2))
         x = dyn.initial_state([0.2, 0.8])
         ctrl.reset(x)
