@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -142,6 +143,8 @@ def main() -> dict:
     result["sanity"] = {"iid_target_1000": standard_score(mixture_samples(1000, rng), density),
                         "uniform_1000": standard_score(rng.random((1000, 2)), density)}
     result["wall_seconds"] = time.perf_counter() - start_clock
+    # Timings are wall-clock: the 1-minute load average at the end says how busy the machine was.
+    result["load_average_1min"] = os.getloadavg()[0]
     return result
 
 
