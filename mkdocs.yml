@@ -26,6 +26,7 @@ nav:
   - API reference:
       - ergoloc.grids: reference/api/grids.md
       - ergoloc.names: reference/api/names.md
+      - ergoloc.validation: reference/api/validation.md
       - ergoloc.ergodic: reference/api/ergodic.md
       - ergoloc.dynamics: reference/api/dynamics.md
       - ergoloc.world: reference/api/world.md

@@ -208,7 +208,7 @@ def test_step_before_reset_raises():
 @pytest.mark.parametrize("kwargs, message", [
     ({"sensor": ContactSensor(mode="collision")}, "^sensor.mode: the kinematic robot simulates"),
     ({"x0": (1.2, 0.5)}, "^x0_position: must lie in the box"),
-    ({"x0": (0.5,)}, "^x0_position: must be 2 finite numbers"),
+    ({"x0": (0.5,)}, r"^x0_position: must have shape \(2,\)"),
     ({"env": Environment([Sphere([0, 0, 0], 1)])}, "^environment: must be 2-D"),
     ({"dynamics": DoubleIntegrator(3, 1.0)}, "^lower: must have 3 coordinates"),
     ({"rng": 42}, "^rng: must be a numpy.random.Generator"),

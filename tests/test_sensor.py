@@ -66,10 +66,11 @@ def test_period():
     ({"mode": "sonar"}, "^mode: must be one of overlap, collision"),
     ({"rate_hz": 0.0}, "^rate_hz: must be > 0"),
     ({"rate_hz": np.inf}, "^rate_hz: must be > 0"),
-    ({"false_positive": -0.1}, r"^false_positive: must be in \[0, 1\]"),
-    ({"false_negative": 1.5}, r"^false_negative: must be in \[0, 1\]"),
-    ({"false_negative": np.nan}, r"^false_negative: must be in \[0, 1\]"),
-    ({"false_positive": 0.5, "false_negative": 0.5}, "^false_negative: false_positive \\+"),
+    ({"false_positive": -0.1}, r"^false_positive: must be in \[0, 1\)"),
+    ({"false_negative": 1.5}, r"^false_negative: must be in \[0, 1\)"),
+    ({"false_negative": 1.0}, r"^false_negative: must be in \[0, 1\)"),
+    ({"false_negative": np.nan}, r"^false_negative: must be in \[0, 1\)"),
+    ({"false_positive": 0.5, "false_negative": 0.5}, "^false_positive: must be < 1 - false_neg"),
 ])
 def test_bad_parameters_raise(kwargs, message):
     with pytest.raises(ValueError, match=message):

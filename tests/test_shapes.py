@@ -254,11 +254,11 @@ def test_transformed_shape_is_the_moved_shape(name):
 
 @pytest.mark.parametrize("make, message", [
     (lambda: Circle([0, 0], -0.1), "^radius: must be > 0, got -0.1"),
-    (lambda: Circle([0, 0, 0], 0.1), "^center: must have 2 coordinates"),
+    (lambda: Circle([0, 0, 0], 0.1), r"^center: must have shape \(2,\)"),
     (lambda: Ellipse([0, 0], [0.1, 0.0]), "^radii: every entry must be > 0"),
     (lambda: Rectangle([0, 0], [0.1, 0.1], np.inf), "^angle: must be finite"),
     (lambda: Sphere([0, 0, np.nan], 0.1), "^center: must be finite"),
-    (lambda: Box([0, 0, 0], [0.1, 0.1]), "^size: must have 3 coordinates"),
+    (lambda: Box([0, 0, 0], [0.1, 0.1]), r"^size: must have shape \(3,\)"),
     (lambda: Torus([0, 0, 0], 0.1, 0.1), "^minor_radius: must be < major_radius"),
     (lambda: Circle([0, 0], 0.1).contains([0.0, 0.0]), r"^points: must have shape \(N, 2\)"),
     (lambda: Sphere([0, 0, 0], 0.1).signed_distance(np.zeros((4, 2))), "^points:"),

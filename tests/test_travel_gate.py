@@ -119,7 +119,7 @@ def test_recorded_is_absent_when_the_robot_keeps_no_log():
 
 @pytest.mark.parametrize("value", [0.0, -0.01, float("nan"), float("inf")])
 def test_min_travel_must_be_positive(value):
-    with pytest.raises(ValueError, match="min_travel: must be a finite number > 0"):
+    with pytest.raises(ValueError, match="^min_travel: must be > 0"):
         TravelGatedRobot(ScriptedRobot([]), value)
 
 

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.validation import check_box
+
 
 def as_box(lower, upper) -> tuple[np.ndarray, np.ndarray]:
     """Validate and return a box as two float arrays of shape ``(v,)``.
@@ -26,17 +28,7 @@ def as_box(lower, upper) -> tuple[np.ndarray, np.ndarray]:
         If the bounds differ in length, are not finite, or ``lower >= upper``
         along any coordinate.
     """
-    lo = np.asarray(lower, dtype=float).reshape(-1)
-    hi = np.asarray(upper, dtype=float).reshape(-1)
-    if lo.shape != hi.shape or lo.size == 0:
-        raise ValueError(f"bounds: lower and upper must have the same length >= 1, got "
-                         f"{lo.size} and {hi.size}")
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-        raise ValueError("bounds: lower and upper must be finite")
-    if np.any(lo >= hi):
-        raise ValueError(f"bounds: lower must be < upper on every axis, got lower={lo.tolist()} "
-                         f"upper={hi.tolist()}")
-    return lo, hi
+    return check_box(lower, upper, names="bounds")
 
 
 def cell_centres(lower: float, upper: float, n: int) -> np.ndarray:

@@ -24,6 +24,7 @@ from ergoloc.baselines.lawnmower import LawnmowerController, boustrophedon_waypo
 from ergoloc.baselines.lqr import LQRTracker
 from ergoloc.baselines.random_walk import RandomWalkController
 from ergoloc.names import BASELINES
+from ergoloc.validation import check_choice
 
 __all__ = [
     "BASELINES",
@@ -61,10 +62,9 @@ def make_baseline(name: str, dynamics, lower, upper, dt: float, rng=None, **para
     -------
     EERController | RandomWalkController | LawnmowerController
     """
+    check_choice("name", name, BASELINES)
     if name == "eer":
         return EERController(dynamics, lower, upper, dt, rng, **params)
     if name == "random":
         return RandomWalkController(dynamics, lower, upper, dt, rng, **params)
-    if name == "lawnmower":
-        return LawnmowerController(dynamics, lower, upper, dt, **params)
-    raise ValueError(f"name: must be one of {', '.join(BASELINES)}, got {name!r}")
+    return LawnmowerController(dynamics, lower, upper, dt, **params)

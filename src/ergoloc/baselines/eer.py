@@ -40,8 +40,15 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ergoloc.baselines.plant import check_box, check_positive, integrator_plant
+from ergoloc.baselines.plant import integrator_plant
 from ergoloc.baselines.tracking import make_tracker
+from ergoloc.validation import (
+    check_box,
+    check_generator,
+    check_integer,
+    check_number,
+    check_positive,
+)
 
 ScoreFunction = Callable[[np.ndarray], np.ndarray]
 
@@ -82,17 +89,13 @@ class EERController:
                  n_candidates: int = 200, score: ScoreFunction | None = None,
                  arrival_tolerance: float = 0.03, max_target_time: float = 3.0,
                  replan_on_flip: bool = True, Q=None, R=None, gain: float | None = None):
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
-        if int(n_candidates) != n_candidates or n_candidates < 1:
-            raise ValueError(f"n_candidates: must be an integer >= 1, got {n_candidates}")
+        self.rng = check_generator("rng", rng)
+        self.n_candidates = check_integer("n_candidates", n_candidates, 1)
         self.plant = integrator_plant(dynamics)
-        self.lower, self.upper = check_box(lower, upper, self.plant.dim)
-        self.dt = check_positive(dt, "dt")
-        self.rng = rng
-        self.n_candidates = int(n_candidates)
-        self.arrival_tolerance = check_positive(arrival_tolerance, "arrival_tolerance")
-        self.max_target_time = check_positive(max_target_time, "max_target_time")
+        self.lower, self.upper = check_box(lower, upper, names="bounds", dim=self.plant.dim)
+        self.dt = check_positive("dt", dt)
+        self.arrival_tolerance = check_positive("arrival_tolerance", arrival_tolerance)
+        self.max_target_time = check_positive("max_target_time", max_target_time)
         self.replan_on_flip = bool(replan_on_flip)
         self.tracker = make_tracker(self.plant, self.dt, Q=Q, R=R, gain=gain)
         self._score: ScoreFunction | None = None
@@ -121,10 +124,7 @@ class EERController:
         plans with reason ``"start"``.
         """
         self.plant.check_state(x0, "x0")
-        t0 = float(t0)
-        if not np.isfinite(t0):
-            raise ValueError(f"t0: must be finite, got {t0}")
-        self.t = t0
+        self.t = check_number("t0", t0)
         self.target = None
         self.replan_reason = None
         self.n_replans = 0

@@ -28,9 +28,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ergoloc.baselines.plant import check_box, check_positive, integrator_plant
+from ergoloc.baselines.plant import integrator_plant
 from ergoloc.baselines.tracking import make_tracker
 from ergoloc.grids import as_box, cell_centres
+from ergoloc.validation import check_box, check_positive
 
 DEFAULT_SPACING_FRACTION = 0.05
 
@@ -74,7 +75,7 @@ def boustrophedon_waypoints(lower, upper, spacing: float) -> np.ndarray:
         direction for even ``l`` and ``-x`` for odd ``l``.
     """
     lo, hi = as_box(lower, upper)
-    spacing = check_positive(spacing, "spacing")
+    spacing = check_positive("spacing", spacing)
     counts = [int(c) for c in _cell_counts(lo, hi, spacing)]
     x_ends = cell_centres(lo[0], hi[0], counts[0])[[0, -1]]
     centres = [cell_centres(lo[d], hi[d], counts[d]) for d in range(1, lo.size)]
@@ -121,13 +122,14 @@ class LawnmowerController:
                  arrival_tolerance: float | None = None, Q=None, R=None,
                  gain: float | None = None):
         self.plant = integrator_plant(dynamics)
-        self.lower, self.upper = check_box(lower, upper, self.plant.dim)
-        self.dt = check_positive(dt, "dt")
+        self.lower, self.upper = check_box(lower, upper, names="bounds", dim=self.plant.dim)
+        self.dt = check_positive("dt", dt)
         side = float(np.min(self.upper - self.lower))
-        self.spacing = check_positive(DEFAULT_SPACING_FRACTION * side if spacing is None
-                                      else spacing, "spacing")
-        self.arrival_tolerance = check_positive(0.01 * side if arrival_tolerance is None
-                                                else arrival_tolerance, "arrival_tolerance")
+        self.spacing = check_positive("spacing", DEFAULT_SPACING_FRACTION * side
+                                      if spacing is None else spacing)
+        self.arrival_tolerance = check_positive("arrival_tolerance", 0.01 * side
+                                                if arrival_tolerance is None
+                                                else arrival_tolerance)
         self.waypoints = boustrophedon_waypoints(self.lower, self.upper, self.spacing)
         sides = self.upper - self.lower
         cell = float(np.min(sides / _cell_counts(self.lower, self.upper, self.spacing)))

@@ -35,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from ergoloc.baselines.plant import check_positive
+from ergoloc.validation import check_array, check_integer, check_positive
 
 DEFAULT_POSITION_WEIGHT = 1.0
 DEFAULT_VELOCITY_WEIGHT = 0.1
@@ -50,7 +50,7 @@ def double_integrator_zoh(dt: float, dim: int) -> tuple[np.ndarray, np.ndarray]:
     A : ndarray, shape (2 dim, 2 dim)
     B : ndarray, shape (2 dim, dim)
     """
-    dt = check_positive(dt, "dt")
+    dt = check_positive("dt", dt)
     eye = np.eye(dim)
     zero = np.zeros((dim, dim))
     a = np.block([[eye, dt * eye], [zero, eye]])
@@ -109,10 +109,8 @@ class LQRTracker:
     """
 
     def __init__(self, dt: float, Q=None, R=None, dim: int = 2, u_max=None):
-        dim = int(dim)
-        if dim < 1:
-            raise ValueError(f"dim: must be >= 1, got {dim}")
-        self.dt = check_positive(dt, "dt")
+        dim = check_integer("dim", dim, 1)
+        self.dt = check_positive("dt", dt)
         self.dim = dim
         if Q is None:
             Q = np.diag(np.r_[np.full(dim, DEFAULT_POSITION_WEIGHT),
@@ -147,13 +145,7 @@ class LQRTracker:
         u : ndarray, shape (dim,)
             Acceleration for the next ``dt``, ``|u_i| <= u_max[i]``.
         """
-        x = np.asarray(x, dtype=float)
-        target = np.asarray(target_position, dtype=float)
-        if x.shape != (2 * self.dim,) or not np.all(np.isfinite(x)):
-            raise ValueError(f"x: must be a finite array of shape ({2 * self.dim},), "
-                             f"got shape {x.shape}")
-        if target.shape != (self.dim,) or not np.all(np.isfinite(target)):
-            raise ValueError(f"target_position: must be a finite array of shape ({self.dim},), "
-                             f"got shape {target.shape}")
+        x = check_array("x", x, (2 * self.dim,))
+        target = check_array("target_position", target_position, (self.dim,))
         error = x - np.concatenate([target, np.zeros(self.dim)])
         return np.clip(-self.K @ error, -self.u_max, self.u_max)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ergoloc.grids import as_box
+from ergoloc.validation import check_array, check_positive_array
 
 
 @dataclass(frozen=True)
@@ -64,12 +64,7 @@ class IntegratorPlant:
 
     def check_state(self, x, name: str = "x") -> np.ndarray:
         """Return ``x`` as a finite float array of shape ``(n,)`` or raise ``ValueError``."""
-        arr = np.asarray(x, dtype=float)
-        if arr.shape != (self.n_state,):
-            raise ValueError(f"{name}: must have shape ({self.n_state},), got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name}: must be finite, got {arr.tolist()}")
-        return arr
+        return check_array(name, x, (self.n_state,))
 
 
 def _probe_states(n: int) -> list[np.ndarray]:
@@ -101,9 +96,8 @@ def integrator_plant(dynamics) -> IntegratorPlant:
     m = int(dynamics.n_control)
     explore = np.asarray(dynamics.explore_index, dtype=int).reshape(-1)
     v = explore.size
-    u_max = np.asarray(dynamics.u_max, dtype=float).reshape(-1)
-    if u_max.shape != (m,) or not np.all(np.isfinite(u_max)) or np.any(u_max <= 0):
-        raise ValueError(f"u_max: must be {m} finite values > 0, got {u_max.tolist()}")
+    u_max = check_positive_array("u_max", np.asarray(dynamics.u_max, dtype=float).reshape(-1),
+                                 (m,))
     if v == 0 or not np.array_equal(explore, np.arange(v)) or m != v:
         raise ValueError(f"dynamics: baselines drive single or double integrators with "
                          f"positions first, got {name}")
@@ -124,19 +118,3 @@ def integrator_plant(dynamics) -> IntegratorPlant:
             raise ValueError(f"dynamics: baselines drive single or double integrators only, "
                              f"got {name} whose drift/control matrix differ")
     return IntegratorPlant(order=order, dim=v, u_max=u_max)
-
-
-def check_box(lower, upper, dim: int) -> tuple[np.ndarray, np.ndarray]:
-    """Validate a search box of ``dim`` coordinates; return ``(lower, upper)``, each ``(v,)``."""
-    lo, hi = as_box(lower, upper)
-    if lo.size != dim:
-        raise ValueError(f"bounds: must have {dim} entries to match the robot, got {lo.size}")
-    return lo, hi
-
-
-def check_positive(value, name: str) -> float:
-    """Return ``value`` as a float if it is finite and > 0, else raise ``ValueError``."""
-    val = float(value)
-    if not np.isfinite(val) or val <= 0:
-        raise ValueError(f"{name}: must be > 0, got {value}")
-    return val

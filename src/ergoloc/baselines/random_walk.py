@@ -32,7 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ergoloc.baselines.plant import check_box, check_positive, integrator_plant
+from ergoloc.baselines.plant import integrator_plant
+from ergoloc.validation import check_box, check_generator, check_positive
 
 DEFAULT_CORRELATION_TIME = 1.0
 DEFAULT_VELOCITY_GAIN = 4.0
@@ -71,27 +72,25 @@ class RandomWalkController:
                  max_speed: float | None = None,
                  correlation_time: float = DEFAULT_CORRELATION_TIME,
                  velocity_gain: float = DEFAULT_VELOCITY_GAIN, margin: float | None = None):
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
         self.plant = integrator_plant(dynamics)
-        self.lower, self.upper = check_box(lower, upper, self.plant.dim)
-        self.dt = check_positive(dt, "dt")
-        self.rng = rng
+        self.lower, self.upper = check_box(lower, upper, names="bounds", dim=self.plant.dim)
+        self.dt = check_positive("dt", dt)
+        self.rng = check_generator("rng", rng)
         side = float(np.min(self.upper - self.lower))
         u_max = self.plant.u_max
         if max_speed is None:
             max_speed = u_max.min() if self.plant.order == 1 else DEFAULT_SPEED_FRACTION * side
-        self.max_speed = check_positive(max_speed, "max_speed")
+        self.max_speed = check_positive("max_speed", max_speed)
         if self.plant.order == 1 and self.max_speed > u_max.min():
             raise ValueError(f"max_speed: must be <= the speed limit min(u_max) = "
                              f"{u_max.min()}, got {self.max_speed}")
-        self.correlation_time = check_positive(correlation_time, "correlation_time")
-        self.velocity_gain = check_positive(velocity_gain, "velocity_gain")
+        self.correlation_time = check_positive("correlation_time", correlation_time)
+        self.velocity_gain = check_positive("velocity_gain", velocity_gain)
         if self.plant.order == 2 and self.velocity_gain * self.dt > 1.0:
             raise ValueError(f"velocity_gain: must satisfy velocity_gain * dt <= 1, got "
                              f"{self.velocity_gain} * {self.dt}")
-        self.margin = check_positive(DEFAULT_MARGIN_FRACTION * side if margin is None
-                                     else margin, "margin")
+        self.margin = check_positive("margin", DEFAULT_MARGIN_FRACTION * side if margin is None
+                                     else margin)
         if self.margin >= side / 2:
             raise ValueError(f"margin: must be < half the smallest box side {side / 2}, "
                              f"got {self.margin}")

@@ -22,7 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.baselines.lqr import LQRTracker
-from ergoloc.baselines.plant import IntegratorPlant, check_positive
+from ergoloc.baselines.plant import IntegratorPlant
+from ergoloc.validation import check_positive, check_positive_array
 
 DEFAULT_GAIN = 5.0
 
@@ -43,15 +44,14 @@ class ProportionalTracker:
     """
 
     def __init__(self, dt: float, dim: int, u_max, gain: float = DEFAULT_GAIN):
-        self.dt = check_positive(dt, "dt")
-        self.gain = check_positive(gain, "gain")
+        self.dt = check_positive("dt", dt)
+        self.gain = check_positive("gain", gain)
         if self.gain * self.dt > 1.0:
             raise ValueError(f"gain: must satisfy gain * dt <= 1 (no overshoot), got "
                              f"{self.gain} * {self.dt}")
         self.dim = int(dim)
-        self.u_max = np.broadcast_to(np.asarray(u_max, dtype=float), (self.dim,)).copy()
-        if not np.all(np.isfinite(self.u_max)) or np.any(self.u_max <= 0):
-            raise ValueError(f"u_max: must be finite and > 0, got {self.u_max.tolist()}")
+        self.u_max = check_positive_array(
+            "u_max", np.broadcast_to(np.asarray(u_max, dtype=float), (self.dim,)).copy())
 
     def control(self, x, target_position) -> np.ndarray:
         """Velocity command towards ``target_position``.

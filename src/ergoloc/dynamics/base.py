@@ -35,6 +35,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.validation import check_positive_array
+
 
 def as_bound(u_max, n_control: int) -> np.ndarray:
     """Validate an input bound and broadcast it to shape ``(n_control,)``.
@@ -54,11 +56,7 @@ def as_bound(u_max, n_control: int) -> np.ndarray:
     bound = np.asarray(u_max, dtype=float)
     if bound.ndim == 0:
         bound = np.full(n_control, float(bound))
-    if bound.shape != (n_control,):
-        raise ValueError(f"u_max: must be a number or {n_control} numbers, got shape {bound.shape}")
-    if not np.all(np.isfinite(bound)) or np.any(bound <= 0):
-        raise ValueError(f"u_max: must be finite and > 0, got {bound.tolist()}")
-    return bound
+    return check_positive_array("u_max", bound, (n_control,))
 
 
 class ControlAffine:

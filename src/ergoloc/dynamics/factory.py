@@ -11,6 +11,7 @@ from ergoloc.dynamics.base import ControlAffine
 from ergoloc.dynamics.integrators import DoubleIntegrator, SingleIntegrator
 from ergoloc.dynamics.unicycle import Unicycle
 from ergoloc.names import DYNAMICS as DYNAMICS_NAMES
+from ergoloc.validation import check_choice
 
 
 def make_dynamics(name: str, dim: int = 2, u_max=None) -> ControlAffine:
@@ -31,13 +32,12 @@ def make_dynamics(name: str, dim: int = 2, u_max=None) -> ControlAffine:
     ValueError
         For an unknown name or a dimension the model does not support.
     """
+    check_choice("dynamics", name, DYNAMICS_NAMES)
     kwargs = {} if u_max is None else {"u_max": u_max}
     if name == "single_integrator":
         return SingleIntegrator(dim, **kwargs)
     if name == "double_integrator":
         return DoubleIntegrator(dim, **kwargs)
-    if name == "unicycle":
-        if dim != 2:
-            raise ValueError(f"dim: the unicycle is planar, must be 2, got {dim}")
-        return Unicycle(**kwargs)
-    raise ValueError(f"dynamics: must be one of {', '.join(DYNAMICS_NAMES)}, got {name!r}")
+    if dim != 2:
+        raise ValueError(f"dim: the unicycle is planar, must be 2, got {dim}")
+    return Unicycle(**kwargs)

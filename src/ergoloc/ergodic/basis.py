@@ -32,6 +32,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ergoloc.grids import as_box, cell_centres, grid_points
+from ergoloc.validation import check_integer
 
 
 def _outer_rows(tables: list[np.ndarray]) -> np.ndarray:
@@ -72,9 +73,7 @@ class CosineBasis:
 
     def __init__(self, lower, upper, n_coeffs: int = 10):
         self.lower, self.upper = as_box(lower, upper)
-        if isinstance(n_coeffs, bool) or not isinstance(n_coeffs, (int, np.integer)) \
-                or n_coeffs < 1:
-            raise ValueError(f"n_coeffs: must be an integer >= 1, got {n_coeffs!r}")
+        check_integer("n_coeffs", n_coeffs, 1)
         self.dim = self.lower.size
         self.n_coeffs = int(n_coeffs)
         self.size = self.n_coeffs ** self.dim

@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.validation import check_positive
+
 
 def _pair(ck, phik, lambda_k) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     c = np.asarray(ck, dtype=float)
@@ -43,8 +45,7 @@ def ergodic_metric(ck, phik, lambda_k, q: float = 1.0) -> float:
         Metric weight, > 0.
     """
     c, p, lam = _pair(ck, phik, lambda_k)
-    if not q > 0:
-        raise ValueError(f"q: must be > 0, got {q}")
+    check_positive("q", q)
     diff = c - p
     return float(q * (lam @ (diff * diff)))
 

@@ -82,16 +82,18 @@ import numpy as np
 from ergoloc.ergodic.barrier import box_barrier
 from ergoloc.ergodic.metric import ergodic_metric
 from ergoloc.ergodic.statistics import TrajectoryStatistics
+from ergoloc.validation import (
+    check_array,
+    check_choice,
+    check_integer,
+    check_interval,
+    check_non_negative,
+    check_number,
+    check_positive,
+)
 
 COST_SCALINGS = ("elapsed", "normalized")
 DEFAULT_CONTROLS = ("shift", "nominal")
-
-
-def _positive(name: str, value) -> float:
-    value = float(value)
-    if not (np.isfinite(value) and value > 0):
-        raise ValueError(f"{name}: must be > 0, got {value}")
-    return value
 
 
 def _input_weight(R, m: int) -> np.ndarray:
@@ -166,29 +168,22 @@ class ErgodicSAC:
                              f"{basis.dim}-D")
         self.dynamics = dynamics
         self.basis = basis
-        self.dt = _positive("dt", dt)
-        self.horizon_steps = max(1, int(round(_positive("horizon", horizon) / self.dt)))
+        self.dt = check_positive("dt", dt)
+        self.horizon_steps = max(1, int(round(check_positive("horizon", horizon) / self.dt)))
         self.horizon = self.horizon_steps * self.dt
-        self.q = _positive("q", q)
+        self.q = check_positive("q", q)
         self._r_inv = _input_weight(R, dynamics.n_control)
-        self.alpha_gain = _positive("alpha_gain", alpha_gain)
+        self.alpha_gain = check_positive("alpha_gain", alpha_gain)
         self.window = window
-        if not (np.isfinite(barrier_weight) and barrier_weight >= 0):
-            raise ValueError(f"barrier_weight: must be >= 0, got {barrier_weight}")
-        self.barrier_weight = float(barrier_weight)
-        if not (0 <= barrier_margin < 0.5):
-            raise ValueError(f"barrier_margin: must be in [0, 0.5), got {barrier_margin}")
+        self.barrier_weight = check_non_negative("barrier_weight", barrier_weight)
+        barrier_margin = check_interval("barrier_margin", barrier_margin, 0.0, 0.5)
         side = basis.upper - basis.lower
         self._inner_lower = basis.lower + barrier_margin * side
         self._inner_upper = basis.upper - barrier_margin * side
-        self.lambda0 = _positive("lambda0", lambda0)
-        if int(line_search_steps) != line_search_steps or line_search_steps < 0:
-            raise ValueError(f"line_search_steps: must be an integer >= 0, got "
-                             f"{line_search_steps}")
-        self._lambdas = self.lambda0 * 0.5 ** np.arange(int(line_search_steps) + 1)
-        if not 0 < armijo < 1:
-            raise ValueError(f"armijo: must be in (0, 1), got {armijo}")
-        self.armijo = float(armijo)
+        self.lambda0 = check_positive("lambda0", lambda0)
+        steps = check_integer("line_search_steps", line_search_steps, 0)
+        self._lambdas = self.lambda0 * 0.5 ** np.arange(steps + 1)
+        self.armijo = check_interval("armijo", armijo, 0.0, 1.0, closed="neither")
         start, stop = (0.0, self.horizon) if tau_window is None else map(float, tau_window)
         if not 0 <= start < stop:
             raise ValueError(f"tau_window: must satisfy 0 <= start < stop, got "
@@ -196,14 +191,9 @@ class ErgodicSAC:
         self._tau_lo = min(int(np.floor(start / self.dt)), self.horizon_steps - 1)
         self._tau_hi = max(self._tau_lo + 1,
                            min(int(np.ceil(stop / self.dt)), self.horizon_steps))
-        if default_control not in DEFAULT_CONTROLS:
-            raise ValueError(f"default_control: must be one of {DEFAULT_CONTROLS}, got "
-                             f"{default_control!r}")
-        self.default_control = default_control
-        if cost_scaling not in COST_SCALINGS:
-            raise ValueError(f"cost_scaling: must be one of {COST_SCALINGS}, got "
-                             f"{cost_scaling!r}")
-        self.cost_scaling = cost_scaling
+        self.default_control = check_choice("default_control", default_control,
+                                            DEFAULT_CONTROLS)
+        self.cost_scaling = check_choice("cost_scaling", cost_scaling, COST_SCALINGS)
         self._stats = TrajectoryStatistics(basis, window)
         # A slice when the explored coordinates are contiguous (cheaper than an index array).
         idx = np.asarray(dynamics.explore_index)
@@ -252,18 +242,11 @@ class ErgodicSAC:
         if np.any(pos < self.basis.lower) or np.any(pos > self.basis.upper):
             raise ValueError(f"x0: position {pos.tolist()} is outside the box "
                              f"[{self.basis.lower.tolist()}, {self.basis.upper.tolist()}]")
-        if not np.isfinite(t0):
-            raise ValueError(f"t0: must be finite, got {t0}")
-        self._clear(t0)
+        self._clear(check_number("t0", t0))
 
     def set_target(self, phik) -> None:
         """Set the target coefficients ``phi_k`` (shape ``(n,)``); the history is kept."""
-        p = np.asarray(phik, dtype=float)
-        if p.shape != (self.basis.size,):
-            raise ValueError(f"phik: must have shape ({self.basis.size},), got {p.shape}")
-        if not np.all(np.isfinite(p)):
-            raise ValueError("phik: must be finite")
-        self._phik = p.copy()
+        self._phik = check_array("phik", phik, (self.basis.size,)).copy()
 
     @property
     def t(self) -> float:
@@ -302,13 +285,7 @@ class ErgodicSAC:
         return self._phik
 
     def _check_state(self, x, name: str = "x") -> np.ndarray:
-        arr = np.asarray(x, dtype=float)
-        if arr.shape != (self.dynamics.n_state,):
-            raise ValueError(f"{name}: must have shape ({self.dynamics.n_state},), got "
-                             f"{arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name}: must be finite")
-        return arr
+        return check_array(name, x, (self.dynamics.n_state,))
 
     # --- cost and adjoint -------------------------------------------------------------------
     def _offset(self, phik: np.ndarray) -> tuple[np.ndarray, float, float]:

@@ -19,6 +19,8 @@ from collections import deque
 
 import numpy as np
 
+from ergoloc.validation import check_positive
+
 
 class TrajectoryStatistics:
     """Incremental ``c_k`` of the visited points.
@@ -32,8 +34,8 @@ class TrajectoryStatistics:
     """
 
     def __init__(self, basis, window: float | None = None):
-        if window is not None and not (np.isfinite(window) and window > 0):
-            raise ValueError(f"window: must be > 0 seconds or None, got {window}")
+        if window is not None:
+            check_positive("window", window)
         self.basis = basis
         self.window = None if window is None else float(window)
         self.reset()
@@ -81,8 +83,7 @@ class TrajectoryStatistics:
 
     def add_evaluated(self, fk: np.ndarray, dt: float) -> None:
         """Record a sample whose basis values ``F_k(x)`` (shape ``(n,)``) are known."""
-        if not dt > 0:
-            raise ValueError(f"dt: must be > 0, got {dt}")
+        check_positive("dt", dt)
         self._integral += dt * fk
         self._duration += dt
         self._n += 1

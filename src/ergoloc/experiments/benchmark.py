@@ -46,6 +46,7 @@ from ergoloc.experiments.robots import check_backend
 from ergoloc.experiments.rundir import run_directory, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.trials import STAGES, run_trial
+from ergoloc.validation import check_choice, check_integer
 from ergoloc.viz import plot_error_vs_time, plot_layout_gallery, plot_localization_snapshots
 from ergoloc.world.transform import apply
 
@@ -161,12 +162,9 @@ def benchmark(*, layouts: int, seed: int = 1000, stage: str = "both",
         ``summary`` (see :func:`summarize`), ``trials`` and ``scenarios``
         (the generated scenarios, by layout name).
     """
-    if int(layouts) != layouts or layouts < 1:
-        raise ValueError(f"layouts: must be an integer >= 1, got {layouts}")
-    if int(seed) != seed or seed < 0:
-        raise ValueError(f"seed: must be an integer >= 0, got {seed}")
-    if stage not in STAGES:
-        raise ValueError(f"stage: must be one of {', '.join(STAGES)}, got {stage!r}")
+    check_integer("layouts", layouts, 1)
+    check_integer("seed", seed, 0)
+    check_choice("stage", stage, STAGES)
     controllers = check_controllers(controllers)
     check_jobs(jobs)
     options = GenerateOptions() if options is None else options

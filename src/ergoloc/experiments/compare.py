@@ -44,6 +44,7 @@ from ergoloc.experiments.robots import check_backend
 from ergoloc.experiments.rundir import run_directory, write_json
 from ergoloc.experiments.scenario import load_scenario
 from ergoloc.experiments.trials import STAGES, run_trial
+from ergoloc.validation import check_choice, check_integer
 from ergoloc.viz import plot_comparison_fig6, plot_median_error_bands
 from ergoloc.world.transform import apply
 
@@ -82,10 +83,8 @@ def compare(scenario, *, seeds: int, stage: str = "both",
     dict
         ``summary`` (see :func:`summarize`), ``trials`` (per-seed results).
     """
-    if int(seeds) != seeds or seeds < 1:
-        raise ValueError(f"seeds: must be an integer >= 1, got {seeds}")
-    if stage not in STAGES:
-        raise ValueError(f"stage: must be one of {', '.join(STAGES)}, got {stage!r}")
+    check_integer("seeds", seeds, 1)
+    check_choice("stage", stage, STAGES)
     controllers = check_controllers(controllers)
     check_jobs(jobs)
     loaded = load_scenario(scenario)

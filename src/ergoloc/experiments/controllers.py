@@ -29,6 +29,7 @@ import numpy as np
 from ergoloc.baselines import make_baseline
 from ergoloc.ergodic import CosineBasis, ErgodicSAC
 from ergoloc.experiments.choices import CONTROLLERS
+from ergoloc.validation import check_choice
 
 __all__ = ["CONTROLLERS", "InformedController", "check_controllers"]
 
@@ -69,8 +70,7 @@ class InformedController:
 
     def __init__(self, name: str, dynamics, lower, upper, dt: float, rng: np.random.Generator,
                  n_coeffs: int = 10, params: dict | None = None):
-        if name not in CONTROLLERS:
-            raise ValueError(f"controller: must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+        check_choice("controller", name, CONTROLLERS)
         self.name = name
         params = dict(params or {})
         self.basis = None

@@ -36,6 +36,7 @@ from ergoloc.dynamics import make_dynamics
 from ergoloc.ergodic import CosineBasis, ErgodicSAC, ergodic_metric
 from ergoloc.experiments.rundir import check_target, run_directory, write_csv, write_json
 from ergoloc.grids import as_box, grid_points
+from ergoloc.validation import check_array, check_integer, check_positive
 from ergoloc.viz.coverage import plot_coverage
 
 #: Example target: weights, means and covariances of a 2-D Gaussian mixture.
@@ -154,20 +155,6 @@ def trajectory_metric(basis: CosineBasis, positions: np.ndarray, phik: np.ndarra
     return ergodic_metric(basis.coefficients_from_samples(positions), phik, basis.lambda_k)
 
 
-def _vector(name: str, value, dim: int) -> np.ndarray:
-    vec = np.asarray(value, dtype=float).reshape(-1)
-    if vec.shape != (dim,):
-        raise ValueError(f"{name}: must have {dim} numbers for a {dim}-D box, got {vec.size}")
-    if not np.all(np.isfinite(vec)):
-        raise ValueError(f"{name}: must be finite")
-    return vec
-
-
-def _positive(name: str, value) -> float:
-    value = float(value)
-    if not (np.isfinite(value) and value > 0):
-        raise ValueError(f"{name}: must be > 0, got {value}")
-    return value
 
 
 def run_cover(out, density=None, lower=None, upper=None, dynamics: str = "double_integrator",
@@ -227,22 +214,21 @@ def run_cover(out, density=None, lower=None, upper=None, dynamics: str = "double
     else:
         dens = check_density(density)
         dim = dens.ndim
-    lo = np.zeros(dim) if lower is None else _vector("lower", lower, dim)
-    hi = np.ones(dim) if upper is None else _vector("upper", upper, dim)
+    lo = np.zeros(dim) if lower is None else check_array("lower", lower, (dim,))
+    hi = np.ones(dim) if upper is None else check_array("upper", upper, (dim,))
     lo, hi = as_box(lo, hi)
     if density is None:
         dens = example_density(lo, hi)
-    dt = _positive("dt", dt)
-    duration = _positive("duration", duration)
+    dt = check_positive("dt", dt)
+    duration = check_positive("duration", duration)
     if duration < dt:
         raise ValueError(f"duration: must be at least one step of dt={dt}, got {duration}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: must be an integer >= 0, got {seed!r}")
+    check_integer("seed", seed, 0)
     dyn = make_dynamics(dynamics, dim, u_max)
     if x0 is None:
         start = np.random.default_rng(seed).uniform(lo + 0.25 * (hi - lo), hi - 0.25 * (hi - lo))
     else:
-        start = _vector("x0", x0, dim)
+        start = check_array("x0", x0, (dim,))
         if np.any(start < lo) or np.any(start > hi):
             raise ValueError(f"x0: {start.tolist()} is outside the box [{lo.tolist()}, "
                              f"{hi.tolist()}]")

@@ -16,13 +16,12 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ergoloc.localization.backends import set_threads
+from ergoloc.validation import check_integer
 
 
 def check_jobs(jobs) -> int:
     """``jobs`` as an integer >= 1 (``ValueError`` naming the field otherwise)."""
-    if int(jobs) != jobs or jobs < 1:
-        raise ValueError(f"jobs: must be an integer >= 1, got {jobs}")
-    return int(jobs)
+    return check_integer("jobs", jobs, 1)
 
 
 def run_tasks(fn: Callable[..., dict], tasks: list[dict], *, jobs: int = 1,

@@ -26,6 +26,7 @@ from ergoloc.experiments.stepper import StageStepper
 from ergoloc.experiments.streams import integer_seed, trial_streams
 from ergoloc.grids import grid_points
 from ergoloc.models import LEARNERS, GridModel, make_model
+from ergoloc.validation import check_choice
 from ergoloc.world.robot import Observation
 
 
@@ -91,8 +92,7 @@ class ExploreStepper(StageStepper):
         super().__init__(scenario.robot.dt, scenario.dim,
                          cfg.duration if duration is None else float(duration))
         learner = cfg.learner if learner is None else learner
-        if learner not in LEARNERS:
-            raise ValueError(f"learner: must be one of {', '.join(LEARNERS)}, got {learner!r}")
+        check_choice("learner", learner, LEARNERS)
         self.scenario, self.learner, self.seed = scenario, learner, int(seed)
         streams = trial_streams(seed, "explore")
         lower, upper = np.asarray(scenario.domain.lower), np.asarray(scenario.domain.upper)

@@ -50,6 +50,7 @@ from ergoloc.experiments.scenario import ObjectSpec, Scenario, scenario_from_dic
 from ergoloc.experiments.streams import layout_streams
 from ergoloc.experiments.tomlfile import dumps
 from ergoloc.names import SENSOR_MODES, SIMULATED_BACKENDS
+from ergoloc.validation import check_choice, check_noise_rates, check_positive, check_rate
 from ergoloc.world.environment import Environment, MovedEnvironment, draw_contained_pose
 from ergoloc.world.symmetry import self_overlap
 
@@ -124,25 +125,20 @@ class GenerateOptions:
         if not (int(lo) == lo and int(hi) == hi and 2 <= lo <= hi <= 6):
             raise ValueError(f"objects: must be two integers MIN MAX with 2 <= MIN <= MAX <= 6, "
                              f"got {lo} {hi}")
-        if self.backend not in SIMULATED_BACKENDS:
-            raise ValueError(f"backend: must be one of {', '.join(SIMULATED_BACKENDS)}, got "
-                             f"{self.backend!r}")
-        if self.mode is not None and self.mode not in SENSOR_MODES:
-            raise ValueError(f"mode: must be one of {', '.join(SENSOR_MODES)}, got "
-                             f"{self.mode!r}")
+        check_choice("backend", self.backend, SIMULATED_BACKENDS)
+        if self.mode is not None:
+            check_choice("mode", self.mode, SENSOR_MODES)
         if self.backend == "kinematic" and self.mode == "collision":
             raise ValueError("mode: 'collision' needs the physics backend (--backend mujoco)")
         for name in ("min_gap", "explore_duration", "localize_duration"):
-            value = getattr(self, name)
-            if value is not None and not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name}: must be > 0, got {value}")
+            if getattr(self, name) is not None:
+                check_positive(name, getattr(self, name))
         if self.min_gap is not None and self.min_gap < self.smallest_gap:
             raise ValueError(f"min_gap: must be >= {self.smallest_gap:g} with the "
                              f"{self.backend} backend, got {self.min_gap}")
         for name in ("false_positive", "false_negative"):
-            value = getattr(self, name)
-            if value is not None and not (0.0 <= value < 1.0):
-                raise ValueError(f"{name}: must be in [0, 1), got {value}")
+            if getattr(self, name) is not None:
+                check_rate(name, getattr(self, name))
 
     @property
     def smallest_gap(self) -> float:
@@ -413,10 +409,7 @@ def _noise(options: GenerateOptions, rng: np.random.Generator) -> tuple[float, f
         fp = options.false_positive
     if options.false_negative is not None:
         fn = options.false_negative
-    if fp + fn >= 1.0:
-        raise ValueError(f"false_negative: false_positive + false_negative must be < 1, got "
-                         f"{fp} + {fn}")
-    return fp, fn
+    return check_noise_rates(fp, fn)
 
 
 def _layout_objects(plan: LayoutPlan, gap: float,

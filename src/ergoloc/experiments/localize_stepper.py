@@ -28,6 +28,7 @@ from ergoloc.experiments.streams import trial_streams
 from ergoloc.localization import ContactLikelihood, ParticleFilter, expected_information_grid
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.models import GridModel
+from ergoloc.validation import check_integer
 from ergoloc.world.robot import Observation
 
 #: Particles drawn as transparent objects in figures, per frame.
@@ -90,8 +91,7 @@ class LocalizeStepper(StageStepper):
         super().__init__(scenario.robot.dt, 2,
                          loc.duration if duration is None else float(duration))
         n_particles = loc.particles if particles is None else particles
-        if int(n_particles) != n_particles or n_particles < 2:
-            raise ValueError(f"particles: must be an integer >= 2, got {n_particles}")
+        check_integer("particles", n_particles, 2)
         self.scenario, self.model, self.seed = scenario, model, int(seed)
         self.n_particles = int(n_particles)
         self._streams = streams = trial_streams(seed, "localize")

@@ -66,6 +66,7 @@ from ergoloc.experiments.bundled import resolve_scenario
 from ergoloc.experiments.options import learner_option_problems, robot_option_problems
 from ergoloc.localization.filter_settings import FilterSettings
 from ergoloc.names import BACKENDS, DYNAMICS, LEARNERS, SENSOR_MODES
+from ergoloc.validation import check_array, check_box, check_positive_array
 from ergoloc.world.environment import Environment, MovedEnvironment
 from ergoloc.world.kinematic import KinematicRobot
 from ergoloc.world.sensor import ContactSensor
@@ -117,17 +118,12 @@ class _Table(BaseModel):
 
 
 def _check_length(name: str, values: list[float], n: int) -> None:
-    if len(values) != n:
-        raise ValueError(f"{name}: must have {n} numbers, got {len(values)}")
+    check_array(name, values, (n,))
 
 
 def _check_box(lower_name: str, upper_name: str, lower: list[float], upper: list[float],
                n: int) -> None:
-    _check_length(lower_name, lower, n)
-    _check_length(upper_name, upper, n)
-    if any(lo >= hi for lo, hi in zip(lower, upper, strict=True)):
-        raise ValueError(f"{upper_name}: must be > {lower_name} on every axis, got "
-                         f"{lower_name}={lower} {upper_name}={upper}")
+    check_box(lower, upper, names=(lower_name, upper_name), dim=n)
 
 
 def _inside(point, lower, upper) -> bool:
@@ -571,9 +567,7 @@ class Scenario(_Table):
     def _check_input_bound(self) -> None:
         u_max = self.robot.u_max
         values = u_max if isinstance(u_max, list) else [u_max]
-        if not values or not all(math.isfinite(v) and v > 0 for v in values):
-            raise ValueError(f"robot.u_max: must be > 0 (one number, or one per input), got "
-                             f"{u_max}")
+        check_positive_array("robot.u_max", values, (len(values) or 1,))
         if isinstance(u_max, list) and self.robot.backend != "kinematic":
             raise ValueError(f"robot.u_max: the {self.robot.backend} backend takes one number, "
                              f"got {u_max}")
@@ -660,8 +654,7 @@ class Scenario(_Table):
 
 
 def _check_start(name: str, x0, lower, upper, env, where: str) -> None:
-    if len(x0) != len(lower):
-        raise ValueError(f"{name}: must have {len(lower)} numbers, got {len(x0)}")
+    check_array(name, x0, (len(lower),))
     if not _inside(x0, lower, upper):
         raise ValueError(f"{name}: must lie in {where} {lower} - {upper}, got {x0}")
     hit = int(env.object_index(np.asarray([x0], dtype=float))[0])

@@ -30,6 +30,7 @@ import numpy as np
 
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.streams import control_steps
+from ergoloc.validation import check_positive
 from ergoloc.world.robot import Observation
 
 
@@ -66,8 +67,7 @@ class StageStepper:
     controller: InformedController
 
     def __init__(self, dt: float, dim: int, duration: float):
-        if not duration > 0:
-            raise ValueError(f"duration: must be > 0, got {duration}")
+        check_positive("duration", duration)
         self.steps = control_steps(duration, dt)
         self.dt = dt
         self.dim = dim

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.validation import check_integer
+
 #: Names of the streams of a trial, in spawn order (append only: order fixes the streams).
 STREAMS = ("sensor", "controller", "learner", "filter", "eid", "robot")
 
@@ -33,8 +35,7 @@ def trial_streams(seed: int, stage: str) -> dict[str, np.random.Generator]:
     dict of str -> numpy.random.Generator
         One generator per name in :data:`STREAMS`.
     """
-    if int(seed) != seed or seed < 0:
-        raise ValueError(f"seed: must be an integer >= 0, got {seed}")
+    check_integer("seed", seed, 0)
     branch = {"explore": 1, "localize": 2}.get(stage)
     if branch is None:
         raise ValueError(f"stage: must be 'explore' or 'localize', got {stage!r}")
@@ -45,8 +46,7 @@ def trial_streams(seed: int, stage: str) -> dict[str, np.random.Generator]:
 
 def sweep_generator(seed: int) -> np.random.Generator:
     """The generator that draws the true transforms of a sweep (its own seed branch)."""
-    if int(seed) != seed or seed < 0:
-        raise ValueError(f"seed: must be an integer >= 0, got {seed}")
+    check_integer("seed", seed, 0)
     return np.random.default_rng(np.random.SeedSequence([int(seed), 3]))
 
 
@@ -56,8 +56,7 @@ LAYOUT_STREAMS = ("plan", "geometry", "rest")
 
 def layout_streams(seed: int) -> dict[str, np.random.Generator]:
     """Named generators that draw generated layout ``seed`` (their own seed branch)."""
-    if int(seed) != seed or seed < 0:
-        raise ValueError(f"seed: must be an integer >= 0, got {seed}")
+    check_integer("seed", seed, 0)
     children = np.random.SeedSequence([int(seed), 4]).spawn(len(LAYOUT_STREAMS))
     return {name: np.random.default_rng(child) for name, child in zip(LAYOUT_STREAMS, children,
                                                                        strict=True)}

@@ -27,6 +27,7 @@ from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import sweep_generator
 from ergoloc.models import GridModel
+from ergoloc.validation import check_integer
 from ergoloc.world.environment import draw_contained_pose
 
 #: Most prior draws per accepted transform before giving up.
@@ -56,8 +57,7 @@ def draw_transforms(scenario: Scenario, n: int, rng: np.random.Generator) -> np.
     loc = scenario.localize
     if loc is None:
         raise ValueError(f"{scenario.source}: localize: the scenario has no [localize] section")
-    if int(n) != n or n < 1:
-        raise ValueError(f"n: must be an integer >= 1, got {n}")
+    check_integer("n", n, 1)
     env = scenario.environment()
     out = []
     for _ in range(int(n)):

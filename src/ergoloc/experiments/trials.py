@@ -23,6 +23,7 @@ from ergoloc.experiments.choices import STAGES
 from ergoloc.experiments.explore import evaluation_likelihood, explore
 from ergoloc.experiments.localize import localize
 from ergoloc.experiments.scenario import Scenario, load_scenario
+from ergoloc.validation import check_choice
 
 #: Particles drawn as transparent objects in the Fig. 6 panels.
 PANEL_PARTICLES = 12
@@ -77,8 +78,7 @@ def run_trial(scenario: Scenario | str, seed: int, stage: str, controllers: tupl
         ``rotation_error``; ``panels`` (when asked): per stage and controller
         the figure arrays.
     """
-    if stage not in STAGES:
-        raise ValueError(f"stage: must be one of {', '.join(STAGES)}, got {stage!r}")
+    check_choice("stage", stage, STAGES)
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     rows, series = [], {}

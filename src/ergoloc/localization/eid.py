@@ -52,6 +52,13 @@ from ergoloc.localization.backends import compiled, use_compiled
 from ergoloc.localization.measurement import check_model, model_gradient
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.models.grid import GridModel
+from ergoloc.validation import (
+    check_array,
+    check_integer,
+    check_interval,
+    check_noise_rates,
+    check_positive,
+)
 from ergoloc.world.transform import inverse, inverse_jacobian
 
 _BLOCK = 1 << 14
@@ -65,8 +72,7 @@ def _belief_sample(particles, weights, n_samples: int, rng: np.random.Generator)
     if w.shape != (th.shape[0],) or np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
         raise ValueError(f"weights: must be {th.shape[0]} finite non-negative numbers with a "
                          "positive sum")
-    if int(n_samples) < 1:
-        raise ValueError(f"n_samples: must be >= 1, got {n_samples}")
+    check_integer("n_samples", n_samples, 1)
     w = w / w.sum()
     if th.shape[0] <= n_samples:
         return th, w
@@ -113,17 +119,11 @@ def expected_information_matrix(model, particles, weights, points, *, rng: np.ra
         1 / (length^2) for the translation block.
     """
     check_model(model)
-    pts = np.asarray(points, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
-        raise ValueError(f"points: must be a finite array of shape (N, 2), got {pts.shape}")
-    if sigma is not None and not sigma > 0:
-        raise ValueError(f"sigma: must be > 0, got {sigma}")
-    if not 0.0 < variance_floor <= 0.25:
-        raise ValueError(f"variance_floor: must be in (0, 0.25], got {variance_floor}")
-    if not (0.0 <= false_positive < 1.0 and 0.0 <= false_negative < 1.0
-            and false_positive + false_negative < 1.0):
-        raise ValueError(f"false_positive: noise rates must be in [0, 1) with a sum < 1, got "
-                         f"{false_positive} and {false_negative}")
+    pts = check_array("points", points, (None, 2))
+    if sigma is not None:
+        check_positive("sigma", sigma)
+    check_interval("variance_floor", variance_floor, 0.0, 0.25, closed="right")
+    false_positive, false_negative = check_noise_rates(false_positive, false_negative)
     gain = 1.0 - false_positive - false_negative
     theta, w = _belief_sample(particles, weights, n_samples, rng)
     centre = np.asarray(model.centre, dtype=float)
@@ -176,8 +176,7 @@ def information_density_from_matrix(matrix, regularization: float = 1e-2) -> np.
     m = np.asarray(matrix, dtype=float)
     if m.ndim != 3 or m.shape[1:] != (3, 3):
         raise ValueError(f"matrix: must have shape (N, 3, 3), got {m.shape}")
-    if not 0.0 < regularization <= 1.0:
-        raise ValueError(f"regularization: must be in (0, 1], got {regularization}")
+    check_interval("regularization", regularization, 0.0, 1.0, closed="right")
     if m.shape[0] == 0:
         return np.zeros(0)
     finite = np.all(np.isfinite(m), axis=(1, 2))

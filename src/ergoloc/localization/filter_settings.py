@@ -14,8 +14,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from dataclasses import dataclass
+
+from ergoloc.validation import (
+    check_integer,
+    check_interval,
+    check_non_negative,
+    check_positive,
+    check_positive_array,
+)
 
 
 @dataclass(frozen=True)
@@ -95,31 +102,25 @@ class FilterSettings:
     estimate_window: tuple[float, float] = (0.05, 0.1)
 
     def __post_init__(self):
-        _in("resample_threshold", self.resample_threshold, 0.0, 1.0, low_open=True)
-        _in("proposal_fraction", self.proposal_fraction, 0.0, 1.0)
-        _in("support_level", self.support_level, 0.0, 1.0, low_open=True)
-        _in("global_prior_share", self.global_prior_share, 0.0, 0.999)
+        check_interval("resample_threshold", self.resample_threshold, 0.0, 1.0, closed="right")
+        check_interval("proposal_fraction", self.proposal_fraction, 0.0, 1.0, closed="both")
+        check_interval("support_level", self.support_level, 0.0, 1.0, closed="right")
+        check_interval("global_prior_share", self.global_prior_share, 0.0, 0.999, closed="both")
         for name in ("mh_steps", "global_sweeps"):
-            _integer(name, getattr(self, name), 0)
+            check_integer(name, getattr(self, name), 0)
         for name in ("mh_budget", "global_first", "global_period"):
-            _integer(name, getattr(self, name), 1)
+            check_integer(name, getattr(self, name), 1)
         for name in ("jitter_scale", "global_margin"):
-            value = getattr(self, name)
-            if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name}: must be > 0, got {value!r}")
-        if self.history_cell is not None and not (math.isfinite(self.history_cell)
-                                                  and self.history_cell >= 0):
-            raise ValueError(f"history_cell: must be >= 0, got {self.history_cell!r}")
-        d = self.decorrelation
-        if d is not None and d != "model" and not (
-                isinstance(d, numbers.Real) and not isinstance(d, bool) and math.isfinite(d)
-                and d > 0):
-            raise ValueError(f"decorrelation: must be > 0, 'model' or None, got {d!r}")
+            check_positive(name, getattr(self, name))
+        if self.history_cell is not None:
+            check_non_negative("history_cell", self.history_cell)
+        if self.decorrelation not in (None, "model"):
+            check_positive("decorrelation", self.decorrelation)
         if self.jitter_floor is not None:
-            _positive_tuple("jitter_floor", self.jitter_floor, 3)
-        _positive_tuple("global_resolution", self.global_resolution, 2)
-        _positive_tuple("global_std", self.global_std, 2)
-        _positive_tuple("estimate_window", self.estimate_window, 2)
+            check_positive_array("jitter_floor", self.jitter_floor, (3,))
+        check_positive_array("global_resolution", self.global_resolution, (2,))
+        check_positive_array("global_std", self.global_std, (2,))
+        check_positive_array("estimate_window", self.estimate_window, (2,))
 
     @classmethod
     def from_mapping(cls, values: dict) -> FilterSettings:
@@ -136,22 +137,3 @@ class FilterSettings:
         converted = {k: tuple(v) if isinstance(v, list) else v for k, v in changes.items()}
         return dataclasses.replace(self, **converted)
 
-
-def _in(name: str, value, low: float, high: float, low_open: bool = False) -> None:
-    ok = isinstance(value, numbers.Real) and (low < value if low_open else low <= value) and (
-        value <= high)
-    if not ok:
-        bracket = "(" if low_open else "["
-        raise ValueError(f"{name}: must be in {bracket}{low:g}, {high:g}], got {value!r}")
-
-
-def _integer(name: str, value, low: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
-        raise ValueError(f"{name}: must be an integer >= {low}, got {value!r}")
-
-
-def _positive_tuple(name: str, value, n: int) -> None:
-    ok = (isinstance(value, tuple | list) and len(value) == n
-          and all(isinstance(v, numbers.Real) and math.isfinite(v) and v > 0 for v in value))
-    if not ok:
-        raise ValueError(f"{name}: must be {n} numbers > 0, got {value!r}")

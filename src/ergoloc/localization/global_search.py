@@ -66,6 +66,7 @@ from ergoloc.localization.likelihood import ContactLikelihood
 from ergoloc.localization.measurement import model_probability
 from ergoloc.localization.prior import BoxPrior
 from ergoloc.models import GridModel
+from ergoloc.validation import check_integer, check_non_negative
 from ergoloc.world.transform import wrap_angle
 
 #: Leaf size: 1 cm (domain units) and 1 degree.
@@ -203,13 +204,10 @@ class GlobalSearch:
         if res.shape != (2,) or not np.all(res > 0) or not np.all(np.isfinite(res)):
             raise ValueError(f"resolution: must be 2 positive numbers (translation, angle), "
                              f"got {resolution!r}")
-        if not (math.isfinite(epsilon) and epsilon >= 0):
-            raise ValueError(f"epsilon: must be >= 0, got {epsilon}")
+        check_non_negative("epsilon", epsilon)
         for name, value in (("batch", batch), ("max_nodes", max_nodes), ("max_modes", max_modes)):
-            if int(value) != value or value < 1:
-                raise ValueError(f"{name}: must be an integer >= 1, got {value}")
-        if not mode_margin >= 0:
-            raise ValueError(f"mode_margin: must be >= 0, got {mode_margin}")
+            check_integer(name, value, 1)
+        check_non_negative("mode_margin", mode_margin)
         self.likelihood = likelihood
         self.prior = prior
         self.resolution = (float(res[0]), float(res[1]))

@@ -37,6 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.localization.measurement import model_cell
+from ergoloc.validation import check_non_negative, check_positive
 
 
 class MeasurementHistory:
@@ -53,10 +54,9 @@ class MeasurementHistory:
     """
 
     def __init__(self, cell_size: float, decorrelation: float | None = None):
-        if not (np.isfinite(cell_size) and cell_size >= 0.0):
-            raise ValueError(f"cell_size: must be a finite number >= 0, got {cell_size}")
-        if decorrelation is not None and not (np.isfinite(decorrelation) and decorrelation > 0):
-            raise ValueError(f"decorrelation: must be a finite number > 0, got {decorrelation}")
+        check_non_negative("cell_size", cell_size)
+        if decorrelation is not None:
+            check_positive("decorrelation", decorrelation)
         self.cell_size = float(cell_size)
         self.decorrelation = None if decorrelation is None else float(decorrelation)
         self._seen: set[tuple] = set()

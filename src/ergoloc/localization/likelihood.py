@@ -35,6 +35,7 @@ from ergoloc.localization.backends import compiled, use_compiled
 from ergoloc.localization.measurement import check_model, model_probability
 from ergoloc.models.base import check_points
 from ergoloc.models.grid import GridModel
+from ergoloc.validation import check_integer, check_interval, check_noise_rates
 from ergoloc.world.transform import inverse
 
 
@@ -88,22 +89,11 @@ class ContactLikelihood:
     def __init__(self, model, false_positive: float = 0.0, false_negative: float = 0.0,
                  eps: float = 1e-3, max_block: int = 1 << 14, backend: str = "auto"):
         check_model(model)
-        if not 0.0 <= false_positive < 1.0:
-            raise ValueError(f"false_positive: must be in [0, 1), got {false_positive}")
-        if not 0.0 <= false_negative < 1.0:
-            raise ValueError(f"false_negative: must be in [0, 1), got {false_negative}")
-        if false_positive + false_negative >= 1.0:
-            raise ValueError(f"false_positive: false_positive + false_negative must be < 1, got "
-                             f"{false_positive} + {false_negative}")
-        if not 0.0 < eps < 0.5:
-            raise ValueError(f"eps: must be in (0, 0.5), got {eps}")
-        if int(max_block) < 1:
-            raise ValueError(f"max_block: must be >= 1, got {max_block}")
+        self.false_positive, self.false_negative = check_noise_rates(false_positive,
+                                                                     false_negative)
+        self.eps = check_interval("eps", eps, 0.0, 0.5, closed="neither")
+        self.max_block = check_integer("max_block", max_block, 1)
         self.model = model
-        self.false_positive = float(false_positive)
-        self.false_negative = float(false_negative)
-        self.eps = float(eps)
-        self.max_block = int(max_block)
         self.centre = np.asarray(model.centre, dtype=float)
         self.backend = backend
         self._compiled = (use_compiled(backend) and isinstance(model, GridModel)

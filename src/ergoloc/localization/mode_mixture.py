@@ -31,6 +31,7 @@ import math
 import numpy as np
 
 from ergoloc.localization.prior import BoxPrior
+from ergoloc.validation import check_rate
 from ergoloc.world.transform import wrap_angle
 
 _LOG_2PI = math.log(2.0 * math.pi)
@@ -61,8 +62,7 @@ class ModeMixture:
         if sd.shape != (2,) or not np.all(sd > 0) or sd[1] > 0.5:
             raise ValueError(f"std: must be (translation, angle) > 0 with angle <= 0.5, got "
                              f"{sd.tolist()}")
-        if not 0.0 <= prior_share < 1.0:
-            raise ValueError(f"prior_share: must be in [0, 1), got {prior_share}")
+        check_rate("prior_share", prior_share)
         lw = lw - np.max(lw)
         self.prior = prior
         self.prior_share = float(prior_share)

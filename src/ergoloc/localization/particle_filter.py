@@ -38,6 +38,7 @@ from ergoloc.localization.likelihood import ContactLikelihood, as_readings
 from ergoloc.localization.moves import Move, MoveContext, ParticleState, make_moves, metropolis
 from ergoloc.localization.prior import filter_prior
 from ergoloc.localization.resampling import effective_sample_size, systematic_resample
+from ergoloc.validation import check_generator, check_instance, check_integer
 
 
 class ParticleFilter:
@@ -63,12 +64,9 @@ class ParticleFilter:
     def __init__(self, likelihood: ContactLikelihood, prior_lower, prior_upper,
                  n_particles: int = 1000, *, rng: np.random.Generator, search_box=None,
                  settings: FilterSettings | None = None, **overrides):
-        if not isinstance(likelihood, ContactLikelihood):
-            raise ValueError("likelihood: must be a ContactLikelihood")
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError("rng: must be a numpy.random.Generator")
-        if int(n_particles) != n_particles or n_particles < 2:
-            raise ValueError(f"n_particles: must be an integer >= 2, got {n_particles}")
+        check_instance("likelihood", likelihood, ContactLikelihood)
+        check_generator("rng", rng)
+        check_integer("n_particles", n_particles, 2)
         self.settings = cfg = (FilterSettings() if settings is None else settings).updated(
             **overrides)
         self.likelihood = likelihood

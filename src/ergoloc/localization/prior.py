@@ -21,6 +21,7 @@ import numpy as np
 from ergoloc.grids import grid_points
 from ergoloc.localization.backends import compiled, use_compiled
 from ergoloc.localization.measurement import model_cell
+from ergoloc.validation import check_box, check_interval, check_non_negative
 from ergoloc.world.transform import apply, wrap_angle
 
 _TWO_PI = 2.0 * np.pi
@@ -36,16 +37,7 @@ class BoxPrior:
     """
 
     def __init__(self, lower, upper):
-        lo = np.asarray(lower, dtype=float)
-        hi = np.asarray(upper, dtype=float)
-        if lo.shape != (3,) or hi.shape != (3,):
-            raise ValueError(f"prior_lower: prior bounds must have shape (3,), got {lo.shape} "
-                             f"and {hi.shape}")
-        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-            raise ValueError("prior_lower: prior bounds must be finite")
-        if np.any(lo >= hi):
-            raise ValueError(f"prior_upper: must be > prior_lower on every axis, got "
-                             f"{lo.tolist()} and {hi.tolist()}")
+        lo, hi = check_box(lower, upper, names=("prior_lower", "prior_upper"), dim=3)
         width = hi[2] - lo[2]
         if width > _TWO_PI + 1e-9:
             raise ValueError(f"prior_upper: angle range must be at most 2*pi, got {width}")
@@ -141,10 +133,8 @@ class ContainedPrior(BoxPrior):
                 w.sum() > 0):
             raise ValueError(f"weights: must be {pts.shape[0]} non-negative numbers, not all "
                              "zero")
-        if not (np.isfinite(margin) and margin >= 0):
-            raise ValueError(f"margin: must be >= 0, got {margin}")
-        if not 0.0 < min_mass <= 1.0:
-            raise ValueError(f"min_mass: must be in (0, 1], got {min_mass}")
+        check_non_negative("margin", margin)
+        check_interval("min_mass", min_mass, 0.0, 1.0, closed="right")
         self.support = pts
         self.weights = w / w.sum()
         self.min_mass = float(min_mass)

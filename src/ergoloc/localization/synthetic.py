@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.grids import as_box, grid_points
+from ergoloc.validation import check_positive
 
 
 class SmoothDiscsModel:
@@ -50,9 +51,7 @@ class SmoothDiscsModel:
         r = np.asarray(radii, dtype=float).reshape(-1)
         if r.shape != (c.shape[0],) or np.any(r <= 0):
             raise ValueError(f"radii: must be {c.shape[0]} positive numbers")
-        if not width > 0:
-            raise ValueError(f"width: must be > 0, got {width}")
-        self.centres, self.radii, self.width = c, r, float(width)
+        self.centres, self.radii, self.width = c, r, check_positive("width", width)
         self.lower, self.upper = as_box(lower, upper)
         self.centre = 0.5 * (self.lower + self.upper)
         self.shape = tuple(int(n) for n in shape)

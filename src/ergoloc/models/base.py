@@ -119,23 +119,6 @@ def background_rate(n_contacts: int, n_samples: int, prior_a: float = 1.0,
     return float((prior_a + n_contacts) / (prior_a + prior_b + n_samples))
 
 
-def check_positive(name: str, value, integer: bool = False, minimum: float = 0.0) -> None:
-    """Raise ``ValueError`` naming ``name`` unless ``value`` is a number > ``minimum``.
-
-    With ``integer=True`` the value must be an int >= ``minimum`` instead.
-    """
-    if integer:
-        ok = (isinstance(value, numbers.Integral) and not isinstance(value, bool)
-              and value >= minimum)
-        if not ok:
-            raise ValueError(f"{name}: must be an int >= {minimum:g}, got {value!r}")
-        return
-    ok = (isinstance(value, numbers.Real) and not isinstance(value, bool)
-          and np.isfinite(value) and value > minimum)
-    if not ok:
-        raise ValueError(f"{name}: must be a finite number > {minimum:g}, got {value!r}")
-
-
 class ContactModel(ClassifierMixin, BaseEstimator):
     """Base class of the contact-likelihood estimators.
 

@@ -33,8 +33,9 @@ import numpy as np
 from sklearn.gaussian_process import GaussianProcessClassifier
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
-from ergoloc.models.base import ContactModel, as_generator, check_positive
+from ergoloc.models.base import ContactModel, as_generator
 from ergoloc.models.sampling import compress_samples
+from ergoloc.validation import check_integer, check_positive
 
 #: Finite-difference step of the gradient, as a fraction of the length scale.
 FD_RELATIVE_STEP = 1e-3
@@ -91,7 +92,7 @@ class GPContactModel(ContactModel):
         """Fit the classifier to samples ``X (N, v)``, ``y (N,)`` in {0, 1}; returns ``self``."""
         check_positive("length_scale", self.length_scale)
         check_positive("amplitude", self.amplitude)
-        check_positive("max_samples", self.max_samples, integer=True, minimum=2)
+        check_integer("max_samples", self.max_samples, 2)
         if self.resolution is not None:
             check_positive("resolution", self.resolution)
         for name in ("length_scale_bounds", "amplitude_bounds"):

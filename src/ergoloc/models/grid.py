@@ -30,7 +30,6 @@ Recommended import::
 from __future__ import annotations
 
 import json
-import numbers
 import os
 import tempfile
 from pathlib import Path
@@ -40,6 +39,7 @@ import numpy as np
 from ergoloc.grids import as_box, grid_points
 from ergoloc.models.base import check_points
 from ergoloc.models.interp import interpolate
+from ergoloc.validation import check_interval, check_noise_rates
 
 #: Version of the ``model.npz`` layout written by :meth:`GridModel.save`.
 FORMAT_VERSION = 1
@@ -81,8 +81,7 @@ class GridModel:
                              f"got {gradient.shape}")
         if not np.all(np.isfinite(gradient)):
             raise ValueError("gradient: must be finite")
-        if not (isinstance(outside_value, numbers.Real) and 0.0 <= outside_value <= 1.0):
-            raise ValueError(f"outside_value: must be a number in [0, 1], got {outside_value!r}")
+        check_interval("outside_value", outside_value, 0.0, 1.0, closed="both")
         for name, text in (("scenario", scenario), ("learner", learner)):
             if not isinstance(text, str):
                 raise ValueError(f"{name}: must be a string, got {type(text).__name__}")
@@ -146,10 +145,7 @@ class GridModel:
         false_positive, false_negative : float
             In ``[0, 1)`` with ``fp + fn < 1``.
         """
-        fp, fn = float(false_positive), float(false_negative)
-        if not (0.0 <= fp < 1.0 and 0.0 <= fn < 1.0 and fp + fn < 1.0):
-            raise ValueError(f"false_positive: rates must be in [0, 1) with fp + fn < 1, got "
-                             f"{fp} and {fn}")
+        fp, fn = check_noise_rates(false_positive, false_negative)
         if fp == 0.0 and fn == 0.0:
             return self
         raw = (self._values - fp) / (1.0 - fp - fn)

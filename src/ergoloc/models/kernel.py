@@ -44,8 +44,9 @@ import numpy as np
 from scipy.ndimage import gaussian_filter
 
 from ergoloc.grids import as_box
-from ergoloc.models.base import CLASSES, ContactModel, check_positive, check_samples
+from ergoloc.models.base import CLASSES, ContactModel, check_samples
 from ergoloc.models.interp import interpolate
+from ergoloc.validation import check_choice, check_positive
 
 #: Cells per axis when ``shape`` is not given.
 DEFAULT_CELLS = 64
@@ -140,8 +141,7 @@ class KernelContactModel(ContactModel):
         check_positive("bandwidth", self.bandwidth)
         check_positive("prior_a", self.prior_a)
         check_positive("prior_b", self.prior_b)
-        if self.outside not in ("error", "ignore"):
-            raise ValueError(f"outside: must be 'error' or 'ignore', got {self.outside!r}")
+        check_choice("outside", self.outside, ("error", "ignore"))
         lower, upper = as_box(self.lower, self.upper)
         v = lower.size
         shape = (DEFAULT_CELLS,) * v if self.shape is None else tuple(self.shape)

@@ -58,9 +58,10 @@ from scipy.special import expit
 from sklearn.model_selection import StratifiedKFold
 from sklearn.svm import SVC
 
-from ergoloc.models.base import ContactModel, as_generator, check_positive
+from ergoloc.models.base import ContactModel, as_generator
 from ergoloc.models.platt import fit_sigmoid
 from ergoloc.models.sampling import compress_samples
+from ergoloc.validation import check_choice, check_integer, check_positive
 
 #: Upper bound on the entries of one block of the kernel matrix at prediction.
 _BLOCK_ENTRIES = 2**21
@@ -144,13 +145,11 @@ class SVMContactModel(ContactModel):
         """
         check_positive("sigma2", self.sigma2)
         check_positive("C", self.C)
-        check_positive("cv", self.cv, integer=True, minimum=2)
-        check_positive("max_samples", self.max_samples, integer=True, minimum=2)
+        check_integer("cv", self.cv, 2)
+        check_integer("max_samples", self.max_samples, 2)
         if self.resolution is not None:
             check_positive("resolution", self.resolution)
-        if self.class_weight not in ("balanced", None):
-            raise ValueError(f"class_weight: must be 'balanced' or None, got "
-                             f"{self.class_weight!r}")
+        check_choice("class_weight", self.class_weight, ("balanced", None))
         rng = as_generator(self.random_state)
         X, y = self._start_fit(X, y)
         self.gamma_ = sigma2_to_gamma(self.sigma2)

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from ergoloc.validation import check_box, check_integer, check_number, check_positive
+
 
 def as_float(name: str, value: Any) -> np.ndarray:
     """Convert ``value`` to a float array, naming ``name`` if that fails."""
@@ -35,19 +37,13 @@ def finite(name: str, arr: np.ndarray) -> np.ndarray:
 
 def scalar(name: str, value: Any, *, positive: bool = False) -> float:
     """A finite float, optionally required to be > 0."""
-    arr = as_float(name, value)
-    if arr.ndim != 0 or not np.isfinite(arr):
-        raise ValueError(f"{name}: must be a finite number, got {value!r}")
-    if positive and arr <= 0:
-        raise ValueError(f"{name}: must be > 0, got {float(arr)}")
-    return float(arr)
+    return (check_positive if positive else check_number)(name, value)
 
 
 def integer(name: str, value: Any, low: int, high: int) -> int:
     """An int in ``[low, high]`` (bools rejected)."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise ValueError(f"{name}: must be an integer in [{low}, {high}], got {value!r}")
-    if not low <= int(value) <= high:
+    check_integer(name, value, low)
+    if int(value) > high:
         raise ValueError(f"{name}: must be an integer in [{low}, {high}], got {int(value)}")
     return int(value)
 
@@ -55,15 +51,7 @@ def integer(name: str, value: Any, low: int, high: int) -> int:
 def box(lower: Any, upper: Any, dim: int, names: tuple[str, str] = ("lower", "upper")
         ) -> tuple[np.ndarray, np.ndarray]:
     """Box bounds of shape ``(dim,)`` each, finite, with ``lower < upper``."""
-    lo = finite(names[0], as_float(names[0], lower))
-    hi = finite(names[1], as_float(names[1], upper))
-    for name, arr in zip(names, (lo, hi), strict=True):
-        if arr.shape != (dim,):
-            raise ValueError(f"{name}: must have shape ({dim},), got {arr.shape}")
-    if np.any(lo >= hi):
-        raise ValueError(f"{names[1]}: must be > {names[0]} on every axis, got "
-                         f"{names[0]}={lo.tolist()} {names[1]}={hi.tolist()}")
-    return lo, hi
+    return check_box(as_float(names[0], lower), as_float(names[1], upper), names=names, dim=dim)
 
 
 def points(name: str, value: Any, dim: int, label: str = "N") -> np.ndarray:

@@ -26,6 +26,7 @@ from collections.abc import Iterator, Sequence
 import numpy as np
 
 from ergoloc.grids import grid_points
+from ergoloc.validation import check_array
 from ergoloc.world.shapes import Shape, as_points
 from ergoloc.world.transform import apply, inverse
 
@@ -159,12 +160,8 @@ class MovedEnvironment(_Queries):
         if environment.dim != 2:
             raise ValueError(f"environment: must be planar for an SE(2) motion, got "
                              f"{environment.dim}-D")
-        th = np.asarray(theta, dtype=float)
-        ctr = np.asarray(centre, dtype=float)
-        if th.shape != (3,) or not np.all(np.isfinite(th)):
-            raise ValueError(f"theta: must be 3 finite numbers (t_x, t_y, phi), got {th.tolist()}")
-        if ctr.shape != (2,) or not np.all(np.isfinite(ctr)):
-            raise ValueError(f"centre: must be 2 finite numbers, got {ctr.tolist()}")
+        th = check_array("theta", theta, (3,))
+        ctr = check_array("centre", centre, (2,))
         self.environment = environment
         self.theta = th
         self.centre = ctr

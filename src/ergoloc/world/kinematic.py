@@ -29,6 +29,7 @@ import math
 import numpy as np
 
 from ergoloc.grids import as_box
+from ergoloc.validation import check_array, check_generator, check_instance, check_positive
 from ergoloc.world.robot import Observation
 from ergoloc.world.sensor import ContactSensor
 
@@ -65,8 +66,7 @@ class KinematicRobot:
 
     def __init__(self, dynamics, environment, sensor: ContactSensor, lower, upper, x0_position,
                  rng: np.random.Generator | None = None, max_substep: float = 0.01):
-        if not isinstance(sensor, ContactSensor):
-            raise ValueError(f"sensor: must be a ContactSensor, got {type(sensor).__name__}")
+        check_instance("sensor", sensor, ContactSensor)
         if sensor.mode != "overlap":
             raise ValueError(f"sensor.mode: the kinematic robot simulates 'overlap' contact only, "
                              f"got {sensor.mode!r} (collisions need a physics backend)")
@@ -81,18 +81,13 @@ class KinematicRobot:
         if environment.dim != v:
             raise ValueError(f"environment: must be {v}-D like the dynamics, got "
                              f"{environment.dim}-D")
-        x0 = np.asarray(x0_position, dtype=float)
-        if x0.shape != (v,) or not np.all(np.isfinite(x0)):
-            raise ValueError(f"x0_position: must be {v} finite numbers, got {x0.tolist()}")
+        x0 = check_array("x0_position", x0_position, (v,))
         if np.any(x0 < lo) or np.any(x0 > hi):
             raise ValueError(f"x0_position: must lie in the box {lo.tolist()} - {hi.tolist()}, "
                              f"got {x0.tolist()}")
-        if rng is not None and not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng: must be a numpy.random.Generator or None, got "
-                             f"{type(rng).__name__}")
-        substep = float(max_substep)
-        if not np.isfinite(substep) or substep <= 0:
-            raise ValueError(f"max_substep: must be > 0, got {max_substep!r}")
+        if rng is not None:
+            check_generator("rng", rng)
+        substep = check_positive("max_substep", max_substep)
         self.dynamics = dynamics
         self.environment = environment
         self.sensor = sensor
@@ -165,9 +160,7 @@ class KinematicRobot:
         """
         self._require_reset()
         u = self._check_control(u)
-        dur = float(duration)
-        if not np.isfinite(dur) or dur <= 0:
-            raise ValueError(f"duration: must be > 0, got {duration!r}")
+        dur = check_positive("duration", duration)
         t_end = self._t + dur
         rate = self.sensor.rate_hz
         slack = _CLOCK_TOL * max(self.sensor.period, t_end)
@@ -188,12 +181,7 @@ class KinematicRobot:
 
     # --- internals ----------------------------------------------------------------------------
     def _check_control(self, u) -> np.ndarray:
-        arr = np.asarray(u, dtype=float)
-        m = self.dynamics.n_control
-        if arr.shape != (m,):
-            raise ValueError(f"u: must have shape ({m},), got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"u: must be finite, got {arr.tolist()}")
+        arr = check_array("u", u, (self.dynamics.n_control,))
         if np.any(np.abs(arr) > self._u_max * (1.0 + _U_TOL)):
             raise ValueError(f"u: must satisfy |u_i| <= u_max = {self._u_max.tolist()}, got "
                              f"{arr.tolist()}")

@@ -27,13 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.names import SENSOR_MODES
-
-
-def _probability(name: str, value) -> float:
-    x = float(value)
-    if not 0.0 <= x <= 1.0:
-        raise ValueError(f"{name}: must be in [0, 1], got {value!r}")
-    return x
+from ergoloc.validation import check_choice, check_noise_rates, check_positive
 
 
 class ContactSensor:
@@ -46,27 +40,17 @@ class ContactSensor:
     rate_hz : float
         Samples per second, > 0.
     false_positive : float
-        ``P(report 1 | true 0)``, in [0, 1].
+        ``P(report 1 | true 0)``, in [0, 1).
     false_negative : float
-        ``P(report 0 | true 1)``, in [0, 1]; ``false_positive + false_negative < 1``.
+        ``P(report 0 | true 1)``, in [0, 1); ``false_positive + false_negative < 1``.
     """
 
     def __init__(self, mode: str = "overlap", rate_hz: float = 20.0,
                  false_positive: float = 0.0, false_negative: float = 0.0):
-        if mode not in SENSOR_MODES:
-            raise ValueError(f"mode: must be one of {', '.join(SENSOR_MODES)}, got {mode!r}")
-        rate = float(rate_hz)
-        if not np.isfinite(rate) or rate <= 0:
-            raise ValueError(f"rate_hz: must be > 0, got {rate_hz!r}")
-        fp = _probability("false_positive", false_positive)
-        fn = _probability("false_negative", false_negative)
-        if fp + fn >= 1.0:
-            raise ValueError(f"false_negative: false_positive + false_negative must be < 1 (else "
-                             f"the reading carries no information), got {fp} + {fn}")
-        self.mode = mode
-        self.rate_hz = rate
-        self.false_positive = fp
-        self.false_negative = fn
+        self.mode = check_choice("mode", mode, SENSOR_MODES)
+        self.rate_hz = check_positive("rate_hz", rate_hz)
+        self.false_positive, self.false_negative = check_noise_rates(false_positive,
+                                                                     false_negative)
 
     def __repr__(self) -> str:
         return (f"ContactSensor(mode={self.mode!r}, rate_hz={self.rate_hz}, "

@@ -49,6 +49,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.validation import (
+    check_array,
+    check_integer,
+    check_number,
+    check_positive,
+    check_positive_array,
+)
 from ergoloc.world.transform import apply
 
 _BISECTION_STEPS = 200
@@ -59,36 +66,6 @@ _CHUNK = 4096
 
 
 # --- input checks -----------------------------------------------------------------------------
-def _vector(name: str, value, length: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (length,):
-        raise ValueError(f"{name}: must have {length} coordinates, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: must be finite, got {arr.tolist()}")
-    return arr
-
-
-def _positive_vector(name: str, value, length: int) -> np.ndarray:
-    arr = _vector(name, value, length)
-    if np.any(arr <= 0):
-        raise ValueError(f"{name}: every entry must be > 0, got {arr.tolist()}")
-    return arr
-
-
-def _positive(name: str, value) -> float:
-    x = float(value)
-    if not np.isfinite(x) or x <= 0:
-        raise ValueError(f"{name}: must be > 0, got {value!r}")
-    return x
-
-
-def _angle(value) -> float:
-    x = float(value)
-    if not np.isfinite(x):
-        raise ValueError(f"angle: must be finite, got {value!r}")
-    return x
-
-
 def as_points(points, dim: int) -> np.ndarray:
     """Validate a batch of points and return it as a float array of shape ``(N, dim)``."""
     arr = np.asarray(points, dtype=float)
@@ -285,9 +262,7 @@ def _resample_closed(vertices: np.ndarray, n: int) -> np.ndarray:
 
 
 def _check_outline_n(n) -> int:
-    if int(n) != n or n < 3:
-        raise ValueError(f"n: must be an integer >= 3, got {n!r}")
-    return int(n)
+    return check_integer("n", n, 3)
 
 
 # --- base classes -----------------------------------------------------------------------------
@@ -341,8 +316,8 @@ class PlanarShape(Shape):
 
 
 def _pose(theta, centre) -> tuple[np.ndarray, np.ndarray, float]:
-    th = _vector("theta", theta, 3)
-    ctr = _vector("centre", centre, 2)
+    th = check_array("theta", theta, (3,))
+    ctr = check_array("centre", centre, (2,))
     return th, ctr, float(th[2])
 
 
@@ -353,8 +328,8 @@ class Circle(PlanarShape):
     kind = "circle"
 
     def __init__(self, center, radius):
-        self.center = _vector("center", center, 2)
-        self.radius = _positive("radius", radius)
+        self.center = check_array("center", center, (2,))
+        self.radius = check_positive("radius", radius)
 
     def __repr__(self) -> str:
         return f"Circle(center={self.center.tolist()}, radius={self.radius})"
@@ -397,9 +372,9 @@ class Ellipse(PlanarShape):
     kind = "ellipse"
 
     def __init__(self, center, radii, angle: float = 0.0):
-        self.center = _vector("center", center, 2)
-        self.radii = _positive_vector("radii", radii, 2)
-        self.angle = _angle(angle)
+        self.center = check_array("center", center, (2,))
+        self.radii = check_positive_array("radii", radii, (2,))
+        self.angle = check_number("angle", angle)
         self._rot = _rotation(self.angle)
 
     def __repr__(self) -> str:
@@ -443,9 +418,9 @@ class Rectangle(PlanarShape):
     kind = "rectangle"
 
     def __init__(self, center, size, angle: float = 0.0):
-        self.center = _vector("center", center, 2)
-        self.size = _positive_vector("size", size, 2)
-        self.angle = _angle(angle)
+        self.center = check_array("center", center, (2,))
+        self.size = check_positive_array("size", size, (2,))
+        self.angle = check_number("angle", angle)
         self._rot = _rotation(self.angle)
 
     def __repr__(self) -> str:
@@ -498,12 +473,9 @@ class Polygon(PlanarShape):
     kind = "polygon"
 
     def __init__(self, vertices):
-        v = np.asarray(vertices, dtype=float)
-        if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
-            raise ValueError(f"vertices: must be a list of at least 3 points [x, y], got shape "
-                             f"{v.shape}")
-        if not np.all(np.isfinite(v)):
-            raise ValueError("vertices: must be finite")
+        v = check_array("vertices", vertices, (None, 2))
+        if v.shape[0] < 3:
+            raise ValueError(f"vertices: must be at least 3 points [x, y], got {v.shape[0]}")
         _check_simple(v)
         signed = _polygon_area(v)
         if signed == 0.0:
@@ -566,8 +538,8 @@ class Sphere(SolidShape):
     kind = "sphere"
 
     def __init__(self, center, radius):
-        self.center = _vector("center", center, 3)
-        self.radius = _positive("radius", radius)
+        self.center = check_array("center", center, (3,))
+        self.radius = check_positive("radius", radius)
 
     def __repr__(self) -> str:
         return f"Sphere(center={self.center.tolist()}, radius={self.radius})"
@@ -591,8 +563,8 @@ class Ellipsoid(SolidShape):
     kind = "ellipsoid"
 
     def __init__(self, center, radii):
-        self.center = _vector("center", center, 3)
-        self.radii = _positive_vector("radii", radii, 3)
+        self.center = check_array("center", center, (3,))
+        self.radii = check_positive_array("radii", radii, (3,))
 
     def __repr__(self) -> str:
         return f"Ellipsoid(center={self.center.tolist()}, radii={self.radii.tolist()})"
@@ -618,8 +590,8 @@ class Box(SolidShape):
     kind = "box"
 
     def __init__(self, center, size):
-        self.center = _vector("center", center, 3)
-        self.size = _positive_vector("size", size, 3)
+        self.center = check_array("center", center, (3,))
+        self.size = check_positive_array("size", size, (3,))
 
     def __repr__(self) -> str:
         return f"Box(center={self.center.tolist()}, size={self.size.tolist()})"
@@ -655,9 +627,9 @@ class Torus(SolidShape):
     kind = "torus"
 
     def __init__(self, center, major_radius, minor_radius):
-        self.center = _vector("center", center, 3)
-        self.major_radius = _positive("major_radius", major_radius)
-        self.minor_radius = _positive("minor_radius", minor_radius)
+        self.center = check_array("center", center, (3,))
+        self.major_radius = check_positive("major_radius", major_radius)
+        self.minor_radius = check_positive("minor_radius", minor_radius)
         if self.minor_radius >= self.major_radius:
             raise ValueError(f"minor_radius: must be < major_radius = {self.major_radius}, got "
                              f"{minor_radius!r}")

@@ -37,10 +37,10 @@ Recommended import::
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
+from ergoloc.validation import check_positive
 from ergoloc.world.robot import Observation
 
 
@@ -66,11 +66,8 @@ class TravelGatedRobot:
     """
 
     def __init__(self, robot, min_travel: float):
-        value = float(min_travel)
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"min_travel: must be a finite number > 0, got {min_travel!r}")
         self.robot = robot
-        self.min_travel = value
+        self.min_travel = check_positive("min_travel", min_travel)
         self._anchor: np.ndarray | None = None
         self._reported: list[np.ndarray] = []
 

@@ -39,6 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ergoloc.validation import check_non_negative, check_positive
+
 
 @dataclass(frozen=True)
 class CollisionConfig:
@@ -74,13 +76,9 @@ class CollisionConfig:
 
     def __post_init__(self):
         for name in ("x_threshold", "y_threshold", "imu_rate_hz"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"collision.{name}: must be > 0, got {value}")
+            check_positive(f"collision.{name}", getattr(self, name))
         for name in ("x_speed", "y_speed", "dead_time", "noise_sd", "spike_rate", "spike_sd"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"collision.{name}: must be >= 0, got {value}")
+            check_non_negative(f"collision.{name}", getattr(self, name))
 
 
 def body_frame(a_world, heading: float) -> np.ndarray:
@@ -203,10 +201,9 @@ def detection_metrics(
         ``n_bumps``, ``n_detected_bumps``, ``detection_rate`` (NaN without
         bumps), ``n_reports``, ``n_false_alarms``, ``false_alarms_per_min``.
     """
-    if not duration > 0:
-        raise ValueError(f"duration: must be > 0, got {duration}")
-    if window < 0 or lead < 0:
-        raise ValueError(f"window, lead: must be >= 0, got {window}, {lead}")
+    check_positive("duration", duration)
+    check_non_negative("window", window)
+    check_non_negative("lead", lead)
     det = np.asarray(detection_t, dtype=float).reshape(-1, 1)
     start = np.asarray(bump_start, dtype=float).reshape(1, -1)
     end = np.asarray(bump_end, dtype=float).reshape(1, -1)

@@ -47,14 +47,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ergoloc.validation import check_array, check_choice, check_positive
+
 COMMAND_MODES = ("integrate", "feedback")
-
-
-def _positive(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name}: must be a finite number > 0, got {value}")
-    return value
 
 
 def limit_norm(v: np.ndarray, max_norm: float) -> np.ndarray:
@@ -102,11 +97,9 @@ class VelocityCommand:
     """
 
     def __init__(self, max_speed: float, u_max: float, mode: str = "integrate"):
-        self.max_speed = _positive("max_speed", max_speed)
-        self.u_max = _positive("u_max", u_max)
-        if mode not in COMMAND_MODES:
-            raise ValueError(f"command_mode: must be one of {COMMAND_MODES}, got {mode!r}")
-        self.mode = mode
+        self.max_speed = check_positive("max_speed", max_speed)
+        self.u_max = check_positive("u_max", u_max)
+        self.mode = check_choice("command_mode", mode, COMMAND_MODES)
         self.velocity = np.zeros(2)
 
     def reset(self) -> None:
@@ -115,11 +108,7 @@ class VelocityCommand:
 
     def check_control(self, u) -> np.ndarray:
         """Validate a control: shape (2,), finite, ``|u_i| <= u_max``."""
-        u = np.asarray(u, dtype=float)
-        if u.shape != (2,):
-            raise ValueError(f"u: must have shape (2,), got {u.shape}")
-        if not np.all(np.isfinite(u)):
-            raise ValueError(f"u: must be finite, got {u}")
+        u = check_array("u", u, (2,))
         if np.any(np.abs(u) > self.u_max * (1.0 + 1e-9)):
             raise ValueError(f"u: components must satisfy |u_i| <= u_max={self.u_max}, got {u}")
         return u
@@ -142,7 +131,7 @@ class VelocityCommand:
             The desired velocity ``v_d`` to hold over the next ``dt``.
         """
         u = self.check_control(u)
-        dt = _positive("duration", dt)
+        dt = check_positive("duration", dt)
         if self.mode == "feedback":
             if v_hat is None:
                 raise ValueError("v_hat: required in 'feedback' command mode")
@@ -177,7 +166,7 @@ class SpheroDrive:
 
     def __post_init__(self):
         for name in ("max_speed", "max_accel", "response_time", "yaw_rate"):
-            _positive(f"drive.{name}", getattr(self, name))
+            check_positive(f"drive.{name}", getattr(self, name))
 
     def slew_heading(self, psi: float, psi_cmd: float, dt: float) -> float:
         """Carriage yaw after turning towards ``psi_cmd`` for ``dt`` seconds (rad)."""

@@ -49,11 +49,11 @@ Recommended import::
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 
 import numpy as np
 
+from ergoloc.validation import check_choice, check_generator, check_positive
 from ergoloc.world.physics.collision import CollisionConfig, CollisionDetector, body_frame
 from ergoloc.world.physics.drive import SpheroDrive, VelocityCommand, heading_speed
 from ergoloc.world.physics.scene import (
@@ -159,15 +159,11 @@ class MujocoRobot:
         n_outline: int = 64,
     ):
         mujoco = import_mujoco()
-        if not (math.isfinite(rate_hz) and rate_hz > 0):
-            raise ValueError(f"rate_hz: must be > 0, got {rate_hz}")
-        if reading_position not in READING_POSITIONS:
-            raise ValueError(
-                f"reading_position: must be one of {READING_POSITIONS}, got {reading_position!r}"
-            )
-        self.reading_position = reading_position
-        if rng is not None and not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
+        check_positive("rate_hz", rate_hz)
+        self.reading_position = check_choice("reading_position", reading_position,
+                                             READING_POSITIONS)
+        if rng is not None:
+            check_generator("rng", rng)
         self.collision_config = _config(CollisionConfig, collision, "collision")
         self.tracker_config = _config(TrackerConfig, tracker, "tracker")
         self.drive = _config(SpheroDrive, drive, "drive")
@@ -289,9 +285,7 @@ class MujocoRobot:
 
     # -------------------------------------------------------------- stepping
     def _n_steps(self, duration: float) -> int:
-        duration = float(duration)
-        if not (math.isfinite(duration) and duration > 0):
-            raise ValueError(f"duration: must be > 0, got {duration}")
+        duration = check_positive("duration", duration)
         n = round(duration / self.dt_physics)
         if n < 1 or abs(n * self.dt_physics - duration) > 1e-6 * self.dt_physics:
             raise ValueError(

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ergoloc.validation import check_integer, check_positive
 from ergoloc.world.physics.scene import CAMERA, camera_height
 
 BACKENDS = ("egl", "osmesa")
@@ -154,10 +155,8 @@ def render_animation(
     y = np.zeros(len(q), dtype=int) if readings is None else np.asarray(readings, dtype=int)
     if y.shape != (len(q),):
         raise ValueError(f"readings: must have shape ({len(q)},), got {y.shape}")
-    if not fps > 0:
-        raise ValueError(f"fps: must be > 0, got {fps}")
-    if int(stride) < 1:
-        raise ValueError(f"stride: must be >= 1, got {stride}")
+    check_positive("fps", fps)
+    check_integer("stride", stride, 1)
     w, h = (int(v) for v in size)
     if w < 16 or h < 16:
         raise ValueError(f"size: must be at least 16 x 16 pixels, got {size}")

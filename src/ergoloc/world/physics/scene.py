@@ -42,6 +42,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ergoloc.validation import (
+    check_array,
+    check_box,
+    check_integer,
+    check_non_negative,
+    check_positive,
+)
 from ergoloc.world.physics.polygons import (
     circle_params,
     convex_decomposition,
@@ -85,11 +92,8 @@ class SpheroBody:
 
     def __post_init__(self):
         for name in ("radius", "mass", "floor_friction", "bump_timeconst", "bump_dampratio"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"body.{name}: must be > 0, got {value}")
-        if not (math.isfinite(self.obstacle_friction) and self.obstacle_friction >= 0):
-            raise ValueError(f"body.obstacle_friction: must be >= 0, got {self.obstacle_friction}")
+            check_positive(f"body.{name}", getattr(self, name))
+        check_non_negative("body.obstacle_friction", self.obstacle_friction)
 
 
 @dataclass(frozen=True)
@@ -303,10 +307,7 @@ def build_scene(
     Scene
     """
     body = body or SpheroBody()
-    lo = np.asarray(lower, dtype=float)
-    hi = np.asarray(upper, dtype=float)
-    if lo.shape != (2,) or hi.shape != (2,) or not np.all(hi > lo):
-        raise ValueError(f"lower, upper: must be 2-vectors with lower < upper, got {lo}, {hi}")
+    lo, hi = check_box(lower, upper, names="lower, upper", dim=2)
     for name, value in (
         ("dt_physics", dt_physics),
         ("length_scale", length_scale),
@@ -314,13 +315,9 @@ def build_scene(
         ("wall_height", wall_height),
         ("wall_thickness", wall_thickness),
     ):
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{name}: must be > 0, got {value}")
-    if int(n_outline) < 3:
-        raise ValueError(f"n_outline: must be >= 3, got {n_outline}")
-    start = np.asarray(x0, dtype=float)
-    if start.shape != (2,) or not np.all(np.isfinite(start)):
-        raise ValueError(f"x0: must be a finite position of shape (2,), got {start}")
+        check_positive(name, value)
+    check_integer("n_outline", n_outline, 3)
+    start = check_array("x0", x0, (2,))
     radius = body.radius / length_scale
     margin = np.min(np.r_[start - lo, hi - start])
     if margin < radius:

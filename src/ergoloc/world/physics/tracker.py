@@ -51,6 +51,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ergoloc.validation import check_interval, check_non_negative, check_positive
+
 
 @dataclass(frozen=True)
 class TrackerConfig:
@@ -80,16 +82,12 @@ class TrackerConfig:
     predict: bool = False
 
     def __post_init__(self):
-        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
-            raise ValueError(f"tracker.rate_hz: must be > 0, got {self.rate_hz}")
-        if not (math.isfinite(self.noise_sd) and self.noise_sd >= 0):
-            raise ValueError(f"tracker.noise_sd: must be >= 0, got {self.noise_sd}")
-        if not (math.isfinite(self.latency) and self.latency >= 0):
-            raise ValueError(f"tracker.latency: must be >= 0, got {self.latency}")
-        if not 0.0 < self.alpha <= 1.0:
-            raise ValueError(f"tracker.alpha: must be in (0, 1], got {self.alpha}")
-        if self.beta is not None and not 0.0 <= self.beta < 2.0:
-            raise ValueError(f"tracker.beta: must be in [0, 2), got {self.beta}")
+        check_positive("tracker.rate_hz", self.rate_hz)
+        check_non_negative("tracker.noise_sd", self.noise_sd)
+        check_non_negative("tracker.latency", self.latency)
+        check_interval("tracker.alpha", self.alpha, 0.0, 1.0, closed="right")
+        if self.beta is not None:
+            check_interval("tracker.beta", self.beta, 0.0, 2.0)
         if not isinstance(self.predict, bool):
             raise ValueError(f"tracker.predict: must be true or false, got {self.predict!r}")
 

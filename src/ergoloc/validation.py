@@ -1,0 +1,209 @@
+"""The input checks every layer shares, one rule per kind of value.
+
+Each ``check_*`` function validates one value, returns it in its working
+type (a float, an int or a float array) and otherwise raises
+``ValueError`` with one line in one format::
+
+    <field>: must be <rule>, got <value>
+
+so a caller names the field and never writes the rule or the message
+again.  Checks that only one class needs (a polygon's edges, a matrix
+being positive definite) stay with that class.  This module imports only
+numpy and sits at the bottom of the layers with :mod:`ergoloc.names` and
+:mod:`ergoloc.grids`.
+
+Recommended import::
+
+    from ergoloc.validation import check_positive, check_noise_rates
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+_SHOWN = 8  # array entries quoted in a message; larger arrays are described by shape
+
+
+def _show(value) -> str:
+    """``value`` as it appears after ``got`` in a message."""
+    if isinstance(value, np.ndarray):
+        return repr(value.tolist()) if value.size <= _SHOWN else f"an array of shape {value.shape}"
+    return repr(value)
+
+
+def _real(name: str, value, rule: str) -> float:
+    """``value`` as a finite float, or the error of ``rule``."""
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    if not ok and isinstance(value, np.ndarray) and value.shape == ():
+        ok, value = True, value.item()
+    x = float(value) if ok else float("nan")
+    if not np.isfinite(x):
+        raise ValueError(f"{name}: must be {rule}, got {_show(value)}")
+    return x
+
+
+def check_number(name: str, value) -> float:
+    """Return ``value`` as a float if it is a finite real number."""
+    return _real(name, value, "finite")
+
+
+def check_positive(name: str, value) -> float:
+    """Return ``value`` as a float if it is a finite number > 0."""
+    x = _real(name, value, "> 0")
+    if x <= 0:
+        raise ValueError(f"{name}: must be > 0, got {_show(value)}")
+    return x
+
+
+def check_non_negative(name: str, value) -> float:
+    """Return ``value`` as a float if it is a finite number >= 0."""
+    x = _real(name, value, ">= 0")
+    if x < 0:
+        raise ValueError(f"{name}: must be >= 0, got {_show(value)}")
+    return x
+
+
+def check_interval(name: str, value, low: float, high: float, *,
+                   closed: str = "left") -> float:
+    """Return ``value`` as a float if it lies in the interval from ``low`` to ``high``.
+
+    Parameters
+    ----------
+    name : str
+        The field named in the message.
+    value : float
+        The value to check.
+    low, high : float
+        The ends of the interval.
+    closed : {"left", "right", "both", "neither"}
+        Which ends belong to it: ``"left"`` is ``[low, high)``.
+    """
+    left = closed in ("left", "both")
+    right = closed in ("right", "both")
+    rule = f"in {'[' if left else '('}{low:g}, {high:g}{']' if right else ')'}"
+    x = _real(name, value, rule)
+    above = x >= low if left else x > low
+    below = x <= high if right else x < high
+    if not (above and below):
+        raise ValueError(f"{name}: must be {rule}, got {_show(value)}")
+    return x
+
+
+def check_rate(name: str, value) -> float:
+    """Return a probability of an event that may not be certain, in ``[0, 1)``."""
+    return check_interval(name, value, 0.0, 1.0)
+
+
+def check_noise_rates(false_positive, false_negative) -> tuple[float, float]:
+    """Return the two sensor noise rates if each is in ``[0, 1)`` and their sum < 1.
+
+    At ``fp + fn = 1`` a reading is independent of contact: it carries no
+    information.
+    """
+    fp = check_rate("false_positive", false_positive)
+    fn = check_rate("false_negative", false_negative)
+    if fp + fn >= 1.0:
+        raise ValueError(f"false_positive: must be < 1 - false_negative = {1.0 - fn:g} (a "
+                         f"reading carries no information at fp + fn = 1), got {fp!r}")
+    return fp, fn
+
+
+def check_integer(name: str, value, minimum: int = 0) -> int:
+    """Return ``value`` as an int if it is an integer (not a bool) >= ``minimum``."""
+    ok = isinstance(value, numbers.Integral) and not isinstance(value, bool)
+    if not ok or value < minimum:
+        raise ValueError(f"{name}: must be an integer >= {minimum}, got {_show(value)}")
+    return int(value)
+
+
+def check_choice(name: str, value, choices):
+    """Return ``value`` if it is one of ``choices``."""
+    if value not in choices:
+        listed = ", ".join(str(c) for c in choices)
+        raise ValueError(f"{name}: must be one of {listed}, got {_show(value)}")
+    return value
+
+
+def check_generator(name: str, rng) -> np.random.Generator:
+    """Return ``rng`` if it is a ``numpy.random.Generator``."""
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(f"{name}: must be a numpy.random.Generator, got {type(rng).__name__}")
+    return rng
+
+
+def check_instance(name: str, value, cls: type):
+    """Return ``value`` if it is an instance of ``cls``."""
+    if not isinstance(value, cls):
+        raise ValueError(f"{name}: must be a {cls.__name__}, got {type(value).__name__}")
+    return value
+
+
+def _shape_text(shape) -> str:
+    dims = ", ".join("N" if n is None else str(n) for n in shape)
+    return f"({dims},)" if len(shape) == 1 else f"({dims})"
+
+
+def check_array(name: str, value, shape=None) -> np.ndarray:
+    """Return ``value`` as a finite float array, of ``shape`` if one is given.
+
+    Parameters
+    ----------
+    name : str
+        The field named in the message.
+    value : array_like
+        The values to check.
+    shape : tuple of (int or None), optional
+        The required shape; ``None`` entries match any length.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a numeric array, got {_show(value)}") from None
+    if shape is not None and (arr.ndim != len(shape) or any(
+            n is not None and n != m for n, m in zip(shape, arr.shape, strict=True))):
+        raise ValueError(f"{name}: must have shape {_shape_text(shape)}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: must be finite, got {_show(arr)}")
+    return arr
+
+
+def check_positive_array(name: str, value, shape=None) -> np.ndarray:
+    """Return ``value`` as a finite float array (of ``shape``) whose entries are all > 0."""
+    arr = check_array(name, value, shape)
+    if np.any(arr <= 0):
+        raise ValueError(f"{name}: every entry must be > 0, got {_show(arr)}")
+    return arr
+
+
+def check_box(lower, upper, *, names=("lower", "upper"),
+              dim: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Return an axis-aligned box as two finite float arrays of shape ``(v,)``.
+
+    Parameters
+    ----------
+    lower, upper : array_like
+        The corners; ``lower < upper`` on every axis.
+    names : (str, str) or str
+        The fields of the two corners named in the messages, or one name
+        when the box is a single field (``"bounds"``).
+    dim : int, optional
+        The required number of coordinates (any ``v >= 1`` when None).
+    """
+    one = isinstance(names, str)
+    low_name, high_name = (names, names) if one else names
+    lo = check_array(low_name, np.asarray(lower, dtype=float).reshape(-1))
+    hi = check_array(high_name, np.asarray(upper, dtype=float).reshape(-1))
+    if dim is not None:
+        for name, arr in ((low_name, lo), (high_name, hi)):
+            if arr.shape != (dim,):
+                raise ValueError(f"{name}: must have shape ({dim},), got shape {arr.shape}")
+    elif lo.size != hi.size or lo.size == 0:
+        raise ValueError(f"{high_name}: must have as many coordinates (>= 1) as "
+                         f"{'lower' if one else low_name}, got {hi.size} and {lo.size}")
+    if np.any(lo >= hi):
+        rule = "lower < upper" if one else f"> {low_name}"
+        raise ValueError(f"{high_name}: must be {rule} on every axis, got "
+                         f"lower={lo.tolist()} upper={hi.tolist()}")
+    return lo, hi

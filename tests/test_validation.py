@@ -1,0 +1,70 @@
+"""The shared input checks: one rule per kind of value, one message format."""
+
+import numpy as np
+import pytest
+
+from ergoloc.validation import (
+    check_array,
+    check_box,
+    check_choice,
+    check_generator,
+    check_integer,
+    check_interval,
+    check_noise_rates,
+    check_non_negative,
+    check_number,
+    check_positive,
+    check_positive_array,
+    check_rate,
+)
+
+
+def test_valid_values_come_back_in_their_working_type():
+    assert check_positive("dt", 0.1) == 0.1
+    assert isinstance(check_positive("n", 3), float)
+    assert check_non_negative("margin", 0) == 0.0
+    assert check_number("t0", np.float64(-2.5)) == -2.5
+    assert check_interval("alpha", 1.0, 0.0, 1.0, closed="right") == 1.0
+    assert check_rate("fp", 0.0) == 0.0
+    assert check_noise_rates(0.1, 0.2) == (0.1, 0.2)
+    assert check_integer("seed", np.int64(4)) == 4
+    assert check_choice("mode", "overlap", ("overlap", "collision")) == "overlap"
+    rng = np.random.default_rng(0)
+    assert check_generator("rng", rng) is rng
+    np.testing.assert_array_equal(check_array("x", [1, 2], (2,)), [1.0, 2.0])
+    np.testing.assert_array_equal(check_array("p", np.zeros((4, 2)), (None, 2)), np.zeros((4, 2)))
+    np.testing.assert_array_equal(check_positive_array("u_max", [1, 2]), [1.0, 2.0])
+    lo, hi = check_box([0, 0], [1, 2])
+    np.testing.assert_array_equal(hi, [1.0, 2.0])
+    assert lo.dtype == float
+
+
+@pytest.mark.parametrize("check, message", [
+    (lambda: check_positive("dt", 0.0), r"^dt: must be > 0, got 0\.0$"),
+    (lambda: check_positive("dt", np.nan), r"^dt: must be > 0, got nan$"),
+    (lambda: check_positive("dt", "1"), r"^dt: must be > 0, got '1'$"),
+    (lambda: check_positive("dt", True), r"^dt: must be > 0, got True$"),
+    (lambda: check_non_negative("margin", -1), r"^margin: must be >= 0, got -1$"),
+    (lambda: check_number("t0", np.inf), r"^t0: must be finite, got inf$"),
+    (lambda: check_interval("a", 1.0, 0.0, 1.0, closed="neither"),
+     r"^a: must be in \(0, 1\), got 1\.0$"),
+    (lambda: check_rate("false_positive", 1.0), r"^false_positive: must be in \[0, 1\), got"),
+    (lambda: check_noise_rates(0.5, 0.5),
+     r"^false_positive: must be < 1 - false_negative = 0\.5 .*, got 0\.5$"),
+    (lambda: check_noise_rates(0.0, 1.0), r"^false_negative: must be in \[0, 1\)"),
+    (lambda: check_integer("n", 2.0, 1), r"^n: must be an integer >= 1, got 2\.0$"),
+    (lambda: check_integer("n", 0, 1), r"^n: must be an integer >= 1, got 0$"),
+    (lambda: check_choice("mode", "sonar", ("overlap", "collision")),
+     r"^mode: must be one of overlap, collision, got 'sonar'$"),
+    (lambda: check_generator("rng", 3), r"^rng: must be a numpy.random.Generator, got int$"),
+    (lambda: check_array("x", [1, 2, 3], (2,)), r"^x: must have shape \(2,\), got shape \(3,\)$"),
+    (lambda: check_array("x", [1, np.nan]), r"^x: must be finite, got \[1\.0, nan\]$"),
+    (lambda: check_array("x", "a"), r"^x: must be a numeric array"),
+    (lambda: check_positive_array("u_max", [1, 0]), r"^u_max: every entry must be > 0"),
+    (lambda: check_box([0, 1], [1, 1]), r"^upper: must be > lower on every axis"),
+    (lambda: check_box([0, 0], [1], names="bounds"), r"^bounds: must have as many"),
+    (lambda: check_box([0, 0], [1, 1], names=("lo", "hi"), dim=3), r"^lo: must have shape \(3,\)"),
+])
+def test_bad_values_name_the_field_and_the_rule(check, message):
+    with pytest.raises(ValueError, match=message):
+        check()
