@@ -67,7 +67,7 @@ def _cases(rng):
             "log_likelihood_1000x700": lambda: lik.log_likelihood(theta, points, readings),
             "log_prob_1000x1": lambda: lik.log_prob(theta, points[:1], readings[:1]),
             "eid_matrix_48x48_100": lambda: expected_information_matrix(
-                model, theta, weights, grid, rng=np.random.default_rng(0), backend=backend),
+                lik, theta, weights, grid, rng=np.random.default_rng(0)),
             "node_bounds_2000x700": lambda: search._bounds(nodes, g, points.mean(axis=0), v,
                                                            radius, readings, counts),
         }

@@ -96,7 +96,8 @@ def main() -> dict:
 
     rng = np.random.default_rng(1)
     eid_ms = _median_ms(lambda: expected_information_grid(
-        model, pf.particles, pf.weights, W_LOWER, W_UPPER, (48, 48), rng=rng, n_samples=100), 10)
+        pf.likelihood, pf.particles, pf.weights, W_LOWER, W_UPPER, (48, 48), rng=rng,
+        n_samples=100), 10)
 
     start = time.perf_counter()
     run = _warm_filter(model, int(60 * RATE_HZ))

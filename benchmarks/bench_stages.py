@@ -62,8 +62,8 @@ def _stage2_iteration(scenario, model, seconds: float = 20.0) -> dict:
         u = ctrl.control(obs.state)
         obs = robot.step(u, dt)
         pf.update(obs.sample_positions, obs.sample_readings)
-        eid = expected_information_grid(model, pf.particles, pf.weights, lower, upper, shape,
-                                        rng=rng)
+        eid = expected_information_grid(likelihood, pf.particles, pf.weights, lower, upper,
+                                        shape, rng=rng)
         ctrl.set_target(basis.coefficients_from_grid(eid))
         times.append(time.perf_counter() - start)
     ms = 1e3 * np.asarray(times)

@@ -53,9 +53,9 @@ def test_information_matrix_matches_numpy(sigma):
     model = _model(rng)
     theta, pts = _poses_and_points(rng, n_theta=150, n_points=200)
     weights = rng.uniform(0.0, 1.0, len(theta))
-    kwargs = dict(n_samples=60, sigma=sigma, false_positive=0.02, false_negative=0.1)
-    ref, fast = (expected_information_matrix(model, theta, weights, pts,
-                                             rng=np.random.default_rng(5), backend=b, **kwargs)
+    ref, fast = (expected_information_matrix(ContactLikelihood(model, 0.02, 0.1, backend=b),
+                                             theta, weights, pts, rng=np.random.default_rng(5),
+                                             n_samples=60, sigma=sigma)
                  for b in ("numpy", "numba"))
     assert np.any(ref != 0.0)
     np.testing.assert_allclose(fast, ref, rtol=1e-11, atol=1e-12 * np.abs(ref).max())
@@ -101,8 +101,9 @@ def test_results_do_not_depend_on_the_thread_count():
 
     def run():
         return (lik.log_likelihood(theta, pts, y),
-                expected_information_matrix(model, theta, np.ones(len(theta)), pts,
-                                            rng=np.random.default_rng(0), backend="numba"))
+                expected_information_matrix(ContactLikelihood(model, backend="numba"), theta,
+                                            np.ones(len(theta)), pts,
+                                            rng=np.random.default_rng(0)))
 
     threads = numba.get_num_threads()
     try:

@@ -8,6 +8,7 @@ from ergoloc.localization.eid import (
     expected_information_matrix,
     information_density_from_matrix,
 )
+from ergoloc.localization.likelihood import ContactLikelihood
 from ergoloc.localization.synthetic import SmoothDiscsModel
 from ergoloc.world.transform import inverse
 
@@ -47,7 +48,7 @@ THETA = np.array([0.5, 0.48, 0.7])
 
 def test_single_particle_matches_finite_differences_bernoulli():
     model = LinearModel()
-    m = expected_information_matrix(model, THETA[None], [1.0], POINTS,
+    m = expected_information_matrix(ContactLikelihood(model), THETA[None], [1.0], POINTS,
                                     rng=np.random.default_rng(0), variance_floor=1e-2)
     ref = fd_information(model, THETA, POINTS, lambda p: np.maximum(p * (1 - p), 1e-2))
     np.testing.assert_allclose(m, ref, rtol=1e-6, atol=1e-9)
@@ -56,11 +57,11 @@ def test_single_particle_matches_finite_differences_bernoulli():
 
 def test_constant_sigma_and_floor():
     model = LinearModel()
-    m = expected_information_matrix(model, THETA[None], [1.0], POINTS,
+    m = expected_information_matrix(ContactLikelihood(model), THETA[None], [1.0], POINTS,
                                     rng=np.random.default_rng(0), sigma=0.3)
     ref = fd_information(model, THETA, POINTS, lambda p: np.full_like(p, 0.09))
     np.testing.assert_allclose(m, ref, rtol=1e-6, atol=1e-9)
-    floored = expected_information_matrix(model, THETA[None], [1.0], POINTS,
+    floored = expected_information_matrix(ContactLikelihood(model), THETA[None], [1.0], POINTS,
                                           rng=np.random.default_rng(0), variance_floor=0.25)
     ref = fd_information(model, THETA, POINTS, lambda p: np.full_like(p, 0.25))
     np.testing.assert_allclose(floored, ref, rtol=1e-6, atol=1e-9)
@@ -69,9 +70,8 @@ def test_constant_sigma_and_floor():
 def test_noise_rates_scale_the_gradient_and_shift_the_variance():
     model = LinearModel()
     fp, fn = 0.05, 0.15
-    m = expected_information_matrix(model, THETA[None], [1.0], POINTS,
-                                    rng=np.random.default_rng(0), false_positive=fp,
-                                    false_negative=fn)
+    m = expected_information_matrix(ContactLikelihood(model, fp, fn), THETA[None], [1.0], POINTS,
+                                    rng=np.random.default_rng(0))
 
     class Noisy(LinearModel):
         def contact_likelihood(self, points):
@@ -84,7 +84,7 @@ def test_noise_rates_scale_the_gradient_and_shift_the_variance():
 def test_weighted_particles_average_the_information():
     model = LinearModel()
     theta = np.array([THETA, [0.55, 0.5, -1.2]])
-    m = expected_information_matrix(model, theta, [3.0, 1.0], POINTS,
+    m = expected_information_matrix(ContactLikelihood(model), theta, [3.0, 1.0], POINTS,
                                     rng=np.random.default_rng(0), sigma=1.0)
     parts = [fd_information(model, th, POINTS, np.ones_like) for th in theta]
     np.testing.assert_allclose(m, 0.75 * parts[0] + 0.25 * parts[1], rtol=1e-6, atol=1e-9)
@@ -92,7 +92,7 @@ def test_weighted_particles_average_the_information():
 
 def test_rank_one_degeneracy_gives_the_trace_criterion():
     model = LinearModel()
-    m = expected_information_matrix(model, THETA[None], [1.0], POINTS,
+    m = expected_information_matrix(ContactLikelihood(model), THETA[None], [1.0], POINTS,
                                     rng=np.random.default_rng(0))
     assert np.allclose(np.linalg.det(m), 0.0, atol=1e-12)
     reg = 1e-2
@@ -115,7 +115,7 @@ def test_well_conditioned_matrix_gives_nearly_the_determinant():
 def test_zero_gradient_model_gives_uniform_density():
     flat = LinearModel(a=0.5, b=(0.0, 0.0))
     pts = np.random.default_rng(2).random((30, 2))
-    density = expected_information_density(flat, THETA[None], [1.0], pts,
+    density = expected_information_density(ContactLikelihood(flat), THETA[None], [1.0], pts,
                                            rng=np.random.default_rng(0))
     np.testing.assert_array_equal(density, np.ones(30))
 
@@ -123,9 +123,11 @@ def test_zero_gradient_model_gives_uniform_density():
 def test_points_outside_the_moved_model_carry_no_information():
     model = LinearModel()
     pts = np.array([[0.5, 0.5], [5.0, 5.0]])
-    m = expected_information_matrix(model, THETA[None], [1.0], pts, rng=np.random.default_rng(0))
+    m = expected_information_matrix(ContactLikelihood(model), THETA[None], [1.0], pts,
+                                    rng=np.random.default_rng(0))
     assert np.all(m[1] == 0) and np.trace(m[0]) > 0
-    far = expected_information_density(model, THETA[None], [1.0], pts[1:] + [1.0, 0.0],
+    far = expected_information_density(ContactLikelihood(model), THETA[None], [1.0],
+                                       pts[1:] + [1.0, 0.0],
                                        rng=np.random.default_rng(0))
     np.testing.assert_array_equal(far, [1.0])
 
@@ -149,12 +151,13 @@ def test_grid_density_integrates_to_one(discs):
     particles = np.column_stack([0.55 + 0.05 * rng.normal(size=(50, 2)),
                                  0.3 + 0.2 * rng.normal(size=50)])
     lower, upper, shape = [0.0, 0.0], [1.2, 1.0], (20, 24)
-    grid = expected_information_grid(discs, particles, np.ones(50), lower, upper, shape,
+    grid = expected_information_grid(ContactLikelihood(discs), particles, np.ones(50), lower,
+                                     upper, shape,
                                      rng=np.random.default_rng(0))
     assert grid.shape == shape and np.all(np.isfinite(grid)) and np.all(grid >= 0)
     assert grid.sum() * cell_volume(lower, upper, shape) == pytest.approx(1.0)
     pts = grid_points(lower, upper, shape)
-    flat = expected_information_density(discs, particles, np.ones(50), pts,
+    flat = expected_information_density(ContactLikelihood(discs), particles, np.ones(50), pts,
                                         rng=np.random.default_rng(0))
     np.testing.assert_allclose(grid.reshape(-1), flat / 1.2)
     # Information lies on the moved disc edges: a point deep in free space has almost none.
@@ -169,7 +172,7 @@ def test_subsampling_uses_the_generator(discs):
     pts = rng.random((40, 2))
 
     def density(seed, n):
-        return expected_information_density(discs, particles, w, pts,
+        return expected_information_density(ContactLikelihood(discs), particles, w, pts,
                                             rng=np.random.default_rng(seed), n_samples=n)
 
     np.testing.assert_array_equal(density(0, 50), density(0, 50))
@@ -177,7 +180,8 @@ def test_subsampling_uses_the_generator(discs):
     # No more particles than n_samples: exact weighted average, no random draws.
     gen = np.random.default_rng(5)
     state = gen.bit_generator.state
-    exact = expected_information_density(discs, particles, w, pts, rng=gen, n_samples=300)
+    exact = expected_information_density(ContactLikelihood(discs), particles, w, pts, rng=gen,
+                                         n_samples=300)
     assert gen.bit_generator.state == state
     np.testing.assert_array_equal(exact, density(1, 300))
 
@@ -190,21 +194,27 @@ def test_subsampling_uses_the_generator(discs):
     (dict(false_positive=0.5, false_negative=0.5), "false_positive"),
 ])
 def test_bad_parameters(kwargs, field):
+    noise = {k: v for k, v in kwargs.items() if k.startswith("false_")}
+    rest = {k: v for k, v in kwargs.items() if k not in noise}
     with pytest.raises(ValueError, match=f"^{field}:"):
-        expected_information_density(LinearModel(), THETA[None], [1.0], POINTS,
-                                     rng=np.random.default_rng(0), **kwargs)
+        expected_information_density(ContactLikelihood(LinearModel(), **noise), THETA[None],
+                                     [1.0], POINTS, rng=np.random.default_rng(0), **rest)
 
 
 def test_bad_inputs():
     rng = np.random.default_rng(0)
     with pytest.raises(ValueError, match="^particles:"):
-        expected_information_matrix(LinearModel(), THETA, [1.0], POINTS, rng=rng)
+        expected_information_matrix(ContactLikelihood(LinearModel()), THETA, [1.0], POINTS, rng=rng)
     with pytest.raises(ValueError, match="^weights:"):
-        expected_information_matrix(LinearModel(), THETA[None], [0.0], POINTS, rng=rng)
+        expected_information_matrix(ContactLikelihood(LinearModel()), THETA[None], [0.0], POINTS,
+                                    rng=rng)
     with pytest.raises(ValueError, match="^points:"):
-        expected_information_matrix(LinearModel(), THETA[None], [1.0], POINTS[:, :1], rng=rng)
+        expected_information_matrix(ContactLikelihood(LinearModel()), THETA[None], [1.0],
+                                    POINTS[:, :1], rng=rng)
     with pytest.raises(ValueError, match="^matrix:"):
         information_density_from_matrix(np.zeros((2, 2, 2)))
+    with pytest.raises(ValueError, match="^likelihood: must be a ContactLikelihood"):
+        expected_information_matrix(LinearModel(), THETA[None], [1.0], POINTS, rng=rng)
 
 
 def test_symmetric_determinant_matches_lapack():

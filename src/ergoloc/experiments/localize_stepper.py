@@ -144,12 +144,9 @@ class LocalizeStepper(StageStepper):
 
     def _eid_grid(self) -> np.ndarray:
         loc = self.scenario.localize
-        sensor = self.scenario.sensor
-        eid = expected_information_grid(self.model, self.pf.particles, self.pf.weights,
+        eid = expected_information_grid(self.likelihood, self.pf.particles, self.pf.weights,
                                         self._lower, self._upper, (loc.eid_grid, loc.eid_grid),
-                                        rng=self._streams["eid"],
-                                        false_positive=sensor.false_positive,
-                                        false_negative=sensor.false_negative)
+                                        rng=self._streams["eid"])
         return exploration_target(eid, loc.uniform_weight) if loc.uniform_weight else eid
 
     def _mi_score(self, points: np.ndarray) -> np.ndarray:

@@ -71,8 +71,15 @@ def _probability(values, box, mx, my):
 
 
 @_jit
+def _noisy(p, fp, gain):
+    """P(y = 1) of a noisy reading, the loop form of
+    :func:`ergoloc.world.sensor.reading_probability` (``gain = 1 - fp - fn``)."""
+    return fp + gain * p
+
+
+@_jit
 def _reading_log(p, reading, fp, gain, eps):
-    p1 = fp + gain * p
+    p1 = _noisy(p, fp, gain)
     q = p1 if reading else 1.0 - p1
     return math.log(min(max(q, eps), 1.0 - eps))
 
@@ -142,7 +149,7 @@ def information_matrix(theta, cos, sin, weights, points, values, gradient, lower
                         gradient[y1, x1, 0], fx, fy)
             gy = _lerp2(gradient[iy, ix, 1], gradient[iy, x1, 1], gradient[y1, ix, 1],
                         gradient[y1, x1, 1], fx, fy)
-            gamma = min(max(fp + gain * p, 0.0), 1.0)
+            gamma = min(max(_noisy(p, fp, gain), 0.0), 1.0)
             var = sigma2 if sigma2 > 0.0 else max(gamma * (1.0 - gamma), floor)
             # J = [[-c, -s, -s dx + c dy], [s, -c, -c dx - s dy]]; g = gain J^T dGamma.
             g0 = gain * (-c * gx + s * gy)

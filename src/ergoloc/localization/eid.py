@@ -48,15 +48,15 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.grids import as_box, grid_points
-from ergoloc.localization.backends import compiled, use_compiled
-from ergoloc.localization.measurement import check_model, model_gradient
+from ergoloc.localization.backends import compiled
+from ergoloc.localization.likelihood import ContactLikelihood
+from ergoloc.localization.measurement import model_gradient
 from ergoloc.localization.resampling import systematic_resample
-from ergoloc.models.grid import GridModel
 from ergoloc.validation import (
     check_array,
+    check_instance,
     check_integer,
     check_interval,
-    check_noise_rates,
     check_positive,
 )
 from ergoloc.world.transform import inverse, inverse_jacobian
@@ -80,16 +80,20 @@ def _belief_sample(particles, weights, n_samples: int, rng: np.random.Generator)
     return th[idx], np.full(idx.size, 1.0 / idx.size)
 
 
-def expected_information_matrix(model, particles, weights, points, *, rng: np.random.Generator,
-                                n_samples: int = 100, sigma: float | None = None,
-                                variance_floor: float = 1e-2, false_positive: float = 0.0,
-                                false_negative: float = 0.0, backend: str = "auto") -> np.ndarray:
+def expected_information_matrix(likelihood: ContactLikelihood, particles, weights, points, *,
+                                rng: np.random.Generator, n_samples: int = 100,
+                                sigma: float | None = None,
+                                variance_floor: float = 1e-2) -> np.ndarray:
     """``M(s) = E_theta[J^T I(s_bar) J]`` at search-space points (paper Lemma 1).
 
     Parameters
     ----------
-    model : object
-        Frozen measurement model (see :mod:`ergoloc.localization.measurement`).
+    likelihood : ContactLikelihood
+        The reading model: the frozen measurement model, the sensor's noise
+        rates (``Gamma`` is its :meth:`~ContactLikelihood.noisy_contact`) and
+        the backend; on a 2-D :class:`~ergoloc.models.grid.GridModel` the
+        compiled loop is used where the likelihood uses it
+        (:mod:`ergoloc.localization.backends`).
     particles : array_like, shape (P, 3)
         Belief particles ``(t_x, t_y, phi)``.
     weights : array_like, shape (P,)
@@ -105,12 +109,6 @@ def expected_information_matrix(model, particles, weights, points, *, rng: np.ra
         variance ``max(Gamma (1 - Gamma), variance_floor)``.
     variance_floor : float
         Floor of the Bernoulli variance, in (0, 0.25].
-    false_positive, false_negative : float
-        Sensor noise rates in [0, 1) with sum < 1, as in
-        :class:`~ergoloc.localization.likelihood.ContactLikelihood`.
-    backend : {"auto", "numpy", "numba"}
-        On a 2-D :class:`~ergoloc.models.grid.GridModel`, the compiled loop
-        (:mod:`ergoloc.localization.backends`); other models use numpy.
 
     Returns
     -------
@@ -118,26 +116,24 @@ def expected_information_matrix(model, particles, weights, points, *, rng: np.ra
         Symmetric positive semi-definite matrices, in units of
         1 / (length^2) for the translation block.
     """
-    check_model(model)
+    check_instance("likelihood", likelihood, ContactLikelihood)
     pts = check_array("points", points, (None, 2))
     if sigma is not None:
         check_positive("sigma", sigma)
     check_interval("variance_floor", variance_floor, 0.0, 0.25, closed="right")
-    false_positive, false_negative = check_noise_rates(false_positive, false_negative)
-    gain = 1.0 - false_positive - false_negative
+    model, centre, gain = likelihood.model, likelihood.centre, likelihood.gain
     theta, w = _belief_sample(particles, weights, n_samples, rng)
-    centre = np.asarray(model.centre, dtype=float)
-    if use_compiled(backend) and isinstance(model, GridModel) and model.dim == 2:
+    if likelihood.uses_compiled:
         return compiled("information_matrix")(
             theta, np.cos(theta[:, 2]), np.sin(theta[:, 2]), w, pts, model.values,
-            model.gradient, model.lower, model.upper, centre, false_positive, gain,
+            model.gradient, model.lower, model.upper, centre, likelihood.false_positive, gain,
             -1.0 if sigma is None else sigma ** 2, variance_floor)
     out = np.zeros((pts.shape[0], 3, 3))
     step = max(1, _BLOCK // theta.shape[0])
     for j in range(0, pts.shape[0], step):
         block = pts[j:j + step]
         p, grad = model_gradient(model, inverse(theta, block, centre))
-        gamma = np.clip(false_positive + gain * p, 0.0, 1.0)
+        gamma = np.clip(likelihood.noisy_contact(p), 0.0, 1.0)
         jac = inverse_jacobian(theta, block, centre)
         g = gain * (jac[..., 0, :] * grad[..., 0:1] + jac[..., 1, :] * grad[..., 1:2])
         var = (sigma ** 2 if sigma is not None
@@ -194,12 +190,10 @@ def information_density_from_matrix(matrix, regularization: float = 1e-2) -> np.
     return density * (m.shape[0] / total)
 
 
-def expected_information_density(model, particles, weights, points, *,
+def expected_information_density(likelihood: ContactLikelihood, particles, weights, points, *,
                                  rng: np.random.Generator, n_samples: int = 100,
                                  regularization: float = 1e-2, sigma: float | None = None,
-                                 variance_floor: float = 1e-2, false_positive: float = 0.0,
-                                 false_negative: float = 0.0,
-                                 backend: str = "auto") -> np.ndarray:
+                                 variance_floor: float = 1e-2) -> np.ndarray:
     """EID ``phi(s)`` of paper Eq. 5 at search-space points, normalized to mean 1.
 
     Parameters are those of :func:`expected_information_matrix` and
@@ -210,15 +204,14 @@ def expected_information_density(model, particles, weights, points, *,
     ndarray, shape (N,)
         Finite, >= 0, mean 1 over the points.
     """
-    m = expected_information_matrix(model, particles, weights, points, rng=rng,
+    m = expected_information_matrix(likelihood, particles, weights, points, rng=rng,
                                     n_samples=n_samples, sigma=sigma,
-                                    variance_floor=variance_floor,
-                                    false_positive=false_positive,
-                                    false_negative=false_negative, backend=backend)
+                                    variance_floor=variance_floor)
     return information_density_from_matrix(m, regularization)
 
 
-def expected_information_grid(model, particles, weights, lower, upper, shape, *,
+def expected_information_grid(likelihood: ContactLikelihood, particles, weights, lower, upper,
+                              shape, *,
                               rng: np.random.Generator, **kwargs) -> np.ndarray:
     """EID on the cell centres of a grid over W, integrating to one.
 
@@ -238,5 +231,6 @@ def expected_information_grid(model, particles, weights, lower, upper, shape, *,
     """
     lo, hi = as_box(lower, upper)
     pts = grid_points(lo, hi, shape)
-    density = expected_information_density(model, particles, weights, pts, rng=rng, **kwargs)
+    density = expected_information_density(likelihood, particles, weights, pts, rng=rng,
+                                           **kwargs)
     return (density / float(np.prod(hi - lo))).reshape(tuple(int(n) for n in shape))

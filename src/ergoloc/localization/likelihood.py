@@ -36,6 +36,7 @@ from ergoloc.localization.measurement import check_model, model_probability
 from ergoloc.models.base import check_points
 from ergoloc.models.grid import GridModel
 from ergoloc.validation import check_integer, check_interval, check_noise_rates
+from ergoloc.world.sensor import contact_gain, reading_probability
 from ergoloc.world.transform import inverse
 
 
@@ -112,9 +113,19 @@ class ContactLikelihood:
             for j in range(0, n_points, cols):
                 yield slice(i, min(i + rows, n_theta)), slice(j, min(j + cols, n_points))
 
+    @property
+    def gain(self) -> float:
+        """``1 - fp - fn``, the derivative of :meth:`noisy_contact` in ``p``."""
+        return contact_gain(self.false_positive, self.false_negative)
+
+    @property
+    def uses_compiled(self) -> bool:
+        """Whether the compiled kernels evaluate this likelihood (2-D grid model, numba)."""
+        return self._compiled
+
     def noisy_contact(self, p) -> np.ndarray:
         """P(y = 1) of the noisy sensor where the model says ``p``: ``fp + (1 - fp - fn) p``."""
-        return self.false_positive + (1.0 - self.false_positive - self.false_negative) * p
+        return reading_probability(p, self.false_positive, self.false_negative)
 
     def reading_log_prob(self, p, reading: bool) -> np.ndarray:
         """``log P(y = reading)`` where the model says ``p`` (clipped to ``[eps, 1 - eps]``).
@@ -132,8 +143,7 @@ class ContactLikelihood:
     def _kernel_model(self) -> tuple:
         """Trailing arguments of the compiled kernels: the model grid and the noise."""
         m = self.model
-        gain = 1.0 - self.false_positive - self.false_negative
-        return (m.values, m.lower, m.upper, self.centre, self.false_positive, gain, self.eps)
+        return (m.values, m.lower, m.upper, self.centre, self.false_positive, self.gain, self.eps)
 
     def _contact_block(self, theta: np.ndarray, points: np.ndarray) -> np.ndarray:
         return self.noisy_contact(model_probability(self.model, inverse(theta, points,

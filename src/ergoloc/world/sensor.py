@@ -30,6 +30,33 @@ from ergoloc.names import SENSOR_MODES
 from ergoloc.validation import check_choice, check_noise_rates, check_positive
 
 
+def contact_gain(false_positive: float, false_negative: float) -> float:
+    """``1 - fp - fn``: how much of the contact probability a noisy reading shows.
+
+    It is ``d P(y = 1) / d p``, the factor the noise puts on every derivative
+    of the reading probability.
+    """
+    return 1.0 - false_positive - false_negative
+
+
+def reading_probability(p, false_positive: float, false_negative: float):
+    """Probability of a contact reading where the contact probability is ``p``.
+
+    Parameters
+    ----------
+    p : float or ndarray
+        Probability that the sensing point is in contact.
+    false_positive, false_negative : float
+        The noise rates (see :func:`ergoloc.validation.check_noise_rates`).
+
+    Returns
+    -------
+    float or ndarray
+        ``fp + (1 - fp - fn) p``, the shape of ``p``.
+    """
+    return false_positive + contact_gain(false_positive, false_negative) * p
+
+
 class ContactSensor:
     """Binary contact sensor sampled at a fixed rate.
 
@@ -112,4 +139,4 @@ class ContactSensor:
         p = np.asarray(p_contact, dtype=float)
         if np.any(~((p >= 0.0) & (p <= 1.0))):
             raise ValueError("p_contact: must be probabilities in [0, 1]")
-        return self.false_positive + (1.0 - self.false_positive - self.false_negative) * p
+        return reading_probability(p, self.false_positive, self.false_negative)
