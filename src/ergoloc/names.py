@@ -3,7 +3,8 @@
 Each tuple is the one list of its choices: the factories and registries of
 the layers above check names against it, scenario files are validated
 against it and the command line offers it (as the enums of
-:mod:`ergoloc.experiments.choices`).  This module imports nothing.
+:mod:`ergoloc.experiments.choices`).  The few fixed numbers two layers
+share (:data:`MAX_FRAMES`) live here too.  This module imports nothing.
 
 Recommended import::
 
@@ -24,3 +25,5 @@ HARDWARE_BACKENDS = ("sphero", "ros")
 BACKENDS = SIMULATED_BACKENDS + HARDWARE_BACKENDS
 #: Baseline controllers of :func:`ergoloc.baselines.make_baseline`.
 BASELINES = ("eer", "random", "lawnmower")
+#: Most frames of a run: the snapshots a stage records and an animation accepts.
+MAX_FRAMES = 60

@@ -46,6 +46,7 @@ from ergoloc.experiments.robots import (
 )
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
+from ergoloc.experiments.stepper import frame_indices
 from ergoloc.grids import grid_points
 from ergoloc.models import GridModel
 from ergoloc.viz import animate_model_building, plot_likelihood_map, plot_likelihood_slices
@@ -55,8 +56,6 @@ __all__ = ["EVALUATION_GRID", "ExploreResult", "evaluation_likelihood", "explora
 
 #: Cells per axis of the grid on which stage 1 is scored, by dimension.
 EVALUATION_GRID = {2: 100, 3: 40}
-#: Most frames kept for the model-building animation.
-MAX_FRAMES = 60
 
 
 @dataclass
@@ -144,10 +143,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
 
 
 def _thin(frames: list) -> list:
-    if len(frames) <= MAX_FRAMES:
-        return frames
-    keep = np.unique(np.linspace(0, len(frames) - 1, MAX_FRAMES).round().astype(int))
-    return [frames[i] for i in keep]
+    return [frames[i] for i in frame_indices(len(frames))]
 
 
 def evaluation_likelihood(result: ExploreResult) -> tuple[np.ndarray, np.ndarray]:

@@ -23,7 +23,7 @@ from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.explore_stepper import exploration_target
 from ergoloc.experiments.robots import make_robot
 from ergoloc.experiments.scenario import Scenario
-from ergoloc.experiments.stepper import StageStepper
+from ergoloc.experiments.stepper import StageStepper, frame_indices
 from ergoloc.experiments.streams import trial_streams
 from ergoloc.localization import ContactLikelihood, ParticleFilter, expected_information_grid
 from ergoloc.localization.resampling import systematic_resample
@@ -33,8 +33,6 @@ from ergoloc.world.robot import Observation
 
 #: Particles drawn as transparent objects in figures, per frame.
 BELIEF_DRAWN = 12
-#: Most frames (figure snapshots) of a run.
-MAX_FRAMES = 60
 #: Particles sampled (by weight) for the EER mutual-information score.
 EER_PARTICLES = 300
 
@@ -82,10 +80,7 @@ class LocalizeStepper(StageStepper):
     def __init__(self, scenario: Scenario, model: GridModel, *, seed: int = 0,
                  duration: float | None = None, particles: int | None = None,
                  controller: str = "ergodic"):
-        loc = scenario.localize
-        if loc is None:
-            raise ValueError(f"{scenario.source}: localize: the scenario has no [localize] "
-                             "section")
+        loc = scenario.require_localize()
         if model.dim != 2:
             raise ValueError(f"model: localization needs a 2-D model, got {model.dim}-D")
         super().__init__(scenario.robot.dt, 2,
@@ -107,8 +102,7 @@ class LocalizeStepper(StageStepper):
                                              self._upper, self.dt, streams["controller"])
         self.robot = make_robot(scenario, "localize", streams["sensor"], streams["robot"])
         self._draw_rng = np.random.default_rng(streams["eid"].integers(2**63))
-        self._frame_steps = set(np.linspace(0, self.steps - 1, min(MAX_FRAMES, self.steps))
-                                .round().astype(int))
+        self._frame_steps = set(frame_indices(self.steps).tolist())
         self._next_eid = loc.eid_period
         self.eid: np.ndarray | None = None
         self.estimate = self.covariance = None

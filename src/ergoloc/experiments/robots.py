@@ -54,19 +54,6 @@ def check_backend(backend: str) -> None:
                          f"pip install 'ergoloc[{extra}]'") from None
 
 
-def _stage_world(scenario: Scenario, stage: str):
-    if stage == "explore":
-        return scenario.environment(), scenario.domain.lower, scenario.domain.upper, \
-            scenario.robot.x0
-    if stage == "localize":
-        loc = scenario.localize
-        if loc is None:
-            raise ValueError(f"{scenario.source}: localize: the scenario has no [localize] "
-                             "section")
-        return scenario.moved_environment(), loc.search_lower, loc.search_upper, loc.x0
-    raise ValueError(f"stage: must be 'explore' or 'localize', got {stage!r}")
-
-
 def make_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generator,
                robot_rng: np.random.Generator):
     """Build the robot of a stage.
@@ -94,7 +81,7 @@ def _backend_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generat
     if backend == "mujoco":
         from ergoloc.world.physics.mujoco_robot import MujocoRobot
 
-        environment, lower, upper, x0 = _stage_world(scenario, stage)
+        environment, lower, upper, x0 = scenario.stage_world(stage)
         options = dict(scenario.robot.options)
         return MujocoRobot(environment.outlines(), lower, upper, x0,
                            rate_hz=scenario.sensor.rate_hz, u_max=scenario.robot.u_max,
@@ -202,6 +189,6 @@ def ground_truth(robot, scenario: Scenario, stage: str, positions: np.ndarray
             obj = obj[log["reported"]]
         obj = np.where(obj >= 0, obj, -1)
         return obj >= 0, obj
-    environment = _stage_world(scenario, stage)[0]
+    environment = scenario.stage_world(stage)[0]
     obj = environment.object_index(positions) if len(positions) else np.zeros(0, dtype=int)
     return obj >= 0, obj

@@ -66,7 +66,7 @@ from ergoloc.experiments.bundled import resolve_scenario
 from ergoloc.experiments.options import learner_option_problems, robot_option_problems
 from ergoloc.localization.filter_settings import FilterSettings
 from ergoloc.names import BACKENDS, DYNAMICS, LEARNERS, SENSOR_MODES
-from ergoloc.validation import check_array, check_box, check_positive_array
+from ergoloc.validation import check_array, check_box, check_choice, check_positive_array
 from ergoloc.world.environment import Environment, MovedEnvironment
 from ergoloc.world.kinematic import KinematicRobot
 from ergoloc.world.sensor import ContactSensor
@@ -616,7 +616,7 @@ class Scenario(_Table):
 
     def moved_environment(self) -> MovedEnvironment:
         """The environment moved by the true ``localize.theta`` (queried in W)."""
-        loc = self._require_localize()
+        loc = self.require_localize()
         return MovedEnvironment(self.environment(), loc.theta, self.domain.centre)
 
     def dynamics(self) -> ControlAffine:
@@ -636,17 +636,40 @@ class Scenario(_Table):
         rng : numpy.random.Generator, optional
             Sensor-noise generator.
         """
-        if stage == "explore":
-            return KinematicRobot(self.dynamics(), self.environment(), self.contact_sensor(),
-                                  self.domain.lower, self.domain.upper, self.robot.x0, rng=rng)
-        if stage == "localize":
-            loc = self._require_localize()
-            return KinematicRobot(self.dynamics(), self.moved_environment(),
-                                  self.contact_sensor(), loc.search_lower, loc.search_upper,
-                                  loc.x0, rng=rng)
-        raise ValueError(f"stage: must be 'explore' or 'localize', got {stage!r}")
+        environment, lower, upper, x0 = self.stage_world(stage)
+        return KinematicRobot(self.dynamics(), environment, self.contact_sensor(), lower, upper,
+                              x0, rng=rng)
 
-    def _require_localize(self) -> LocalizeConfig:
+    def stage_world(self, stage: str) -> tuple[Environment | MovedEnvironment, list[float],
+                                               list[float], list[float]]:
+        """Where a stage runs: ``(environment, lower, upper, x0)``.
+
+        Parameters
+        ----------
+        stage : {"explore", "localize"}
+            ``"explore"``: the environment in P, the domain and ``robot.x0``.
+            ``"localize"``: the moved environment, the search space W and
+            ``localize.x0``.
+
+        Raises
+        ------
+        ScenarioError
+            For ``"localize"`` when the scenario has no ``[localize]`` section.
+        """
+        check_choice("stage", stage, ("explore", "localize"))
+        if stage == "explore":
+            return self.environment(), self.domain.lower, self.domain.upper, self.robot.x0
+        loc = self.require_localize()
+        return self.moved_environment(), loc.search_lower, loc.search_upper, loc.x0
+
+    def require_localize(self) -> LocalizeConfig:
+        """The ``[localize]`` section.
+
+        Raises
+        ------
+        ScenarioError
+            ``"<source>: localize: the scenario has no [localize] section"``.
+        """
         if self.localize is None:
             raise ScenarioError(f"{self.source}: localize: the scenario has no [localize] "
                                 "section")

@@ -30,8 +30,15 @@ import numpy as np
 
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.streams import control_steps
+from ergoloc.names import MAX_FRAMES
 from ergoloc.validation import check_positive
 from ergoloc.world.robot import Observation
+
+
+def frame_indices(n: int) -> np.ndarray:
+    """The indices, sorted, of at most :data:`~ergoloc.names.MAX_FRAMES` frames spread
+    evenly over ``n`` (all of them when there are no more)."""
+    return np.unique(np.linspace(0, n - 1, min(MAX_FRAMES, n)).round().astype(int))
 
 
 class StageStepper:

@@ -54,9 +54,7 @@ def draw_transforms(scenario: Scenario, n: int, rng: np.random.Generator) -> np.
         If :data:`MAX_DRAWS_PER_TRANSFORM` draws from the prior give no
         transform that keeps the objects inside W.
     """
-    loc = scenario.localize
-    if loc is None:
-        raise ValueError(f"{scenario.source}: localize: the scenario has no [localize] section")
+    loc = scenario.require_localize()
     check_integer("n", n, 1)
     env = scenario.environment()
     out = []

@@ -34,12 +34,11 @@ from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
 from ergoloc.grids import cell_centres
+from ergoloc.names import MAX_FRAMES
 from ergoloc.viz import _checks as check
 from ergoloc.viz import _layers as layers
 from ergoloc.viz import _panels as panels
 from ergoloc.viz._io import GIF_SUFFIXES, output_path, save_gif
-
-MAX_FRAMES = 60
 
 
 def _check_gif_options(fps: float, dpi: float, max_frames: int) -> tuple[float, float, int]:
