@@ -155,8 +155,6 @@ def trajectory_metric(basis: CosineBasis, positions: np.ndarray, phik: np.ndarra
     return ergodic_metric(basis.coefficients_from_samples(positions), phik, basis.lambda_k)
 
 
-
-
 def run_cover(out, density=None, lower=None, upper=None, dynamics: str = "double_integrator",
               dt: float = 0.1, u_max=1.0, duration: float = 100.0, x0=None, seed: int = 0,
               n_coeffs: int = 10, progress: Callable[[int, int], None] | None = None,
@@ -206,32 +204,14 @@ def run_cover(out, density=None, lower=None, upper=None, dynamics: str = "double
     ValueError
         For any invalid input, before anything is written.
     """
-    if density is None:
-        dim = 2 if lower is None else np.asarray(lower, dtype=float).size
-        if dim != 2:
-            raise ValueError(f"density: the built-in example is 2-D, the box is {dim}-D; "
-                             "pass a density")
-    else:
-        dens = check_density(density)
-        dim = dens.ndim
-    lo = np.zeros(dim) if lower is None else check_array("lower", lower, (dim,))
-    hi = np.ones(dim) if upper is None else check_array("upper", upper, (dim,))
-    lo, hi = as_box(lo, hi)
-    if density is None:
-        dens = example_density(lo, hi)
+    dens, lo, hi = _cover_box(density, lower, upper)
     dt = check_positive("dt", dt)
     duration = check_positive("duration", duration)
     if duration < dt:
         raise ValueError(f"duration: must be at least one step of dt={dt}, got {duration}")
     check_integer("seed", seed, 0)
-    dyn = make_dynamics(dynamics, dim, u_max)
-    if x0 is None:
-        start = np.random.default_rng(seed).uniform(lo + 0.25 * (hi - lo), hi - 0.25 * (hi - lo))
-    else:
-        start = check_array("x0", x0, (dim,))
-        if np.any(start < lo) or np.any(start > hi):
-            raise ValueError(f"x0: {start.tolist()} is outside the box [{lo.tolist()}, "
-                             f"{hi.tolist()}]")
+    dyn = make_dynamics(dynamics, lo.size, u_max)
+    start = _cover_start(x0, seed, lo, hi)
     basis = CosineBasis(lo, hi, n_coeffs)
     phik = basis.coefficients_from_grid(dens)
     controller = ErgodicSAC(dyn, basis, dt, **controller_params)
@@ -240,12 +220,7 @@ def run_cover(out, density=None, lower=None, upper=None, dynamics: str = "double
 
     run = simulate_coverage(dyn, controller, dyn.initial_state(start), duration, lo, hi,
                             progress)
-    states = run["states"]
-    positions = states[:, dyn.explore_index]
-    rest = np.setdiff1d(np.arange(dyn.n_state), dyn.explore_index)
-    header = ["t"] + [dyn.state_names[i] for i in dyn.explore_index] + \
-        [dyn.state_names[i] for i in rest]
-    table = np.column_stack([run["t"], positions, states[:, rest]])
+    header, table, positions = _trajectory_table(dyn, run)
     step_ms = 1e3 * run["step_seconds"]
     metrics = {
         "ergodic_metric": trajectory_metric(basis, positions[:-1], phik),
@@ -269,3 +244,44 @@ def run_cover(out, density=None, lower=None, upper=None, dynamics: str = "double
         plot_coverage(tmp / "coverage.png", dens, lo, hi, positions,
                       title=f"ergodic coverage, {dynamics}, E = {metrics['ergodic_metric']:.2e}")
     return metrics
+
+
+def _cover_box(density, lower, upper) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The checked target density and box of :func:`run_cover` (defaults filled in)."""
+    if density is None:
+        dim = 2 if lower is None else np.asarray(lower, dtype=float).size
+        if dim != 2:
+            raise ValueError(f"density: the built-in example is 2-D, the box is {dim}-D; "
+                             "pass a density")
+    else:
+        dens = check_density(density)
+        dim = dens.ndim
+    lo = np.zeros(dim) if lower is None else check_array("lower", lower, (dim,))
+    hi = np.ones(dim) if upper is None else check_array("upper", upper, (dim,))
+    lo, hi = as_box(lo, hi)
+    if density is None:
+        dens = example_density(lo, hi)
+    return dens, lo, hi
+
+
+def _cover_start(x0, seed: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``x0`` checked to lie in the box, or a draw from its middle half with ``seed``."""
+    if x0 is None:
+        return np.random.default_rng(seed).uniform(lo + 0.25 * (hi - lo), hi - 0.25 * (hi - lo))
+    start = check_array("x0", x0, (lo.size,))
+    if np.any(start < lo) or np.any(start > hi):
+        raise ValueError(f"x0: {start.tolist()} is outside the box [{lo.tolist()}, "
+                         f"{hi.tolist()}]")
+    return start
+
+
+def _trajectory_table(dyn, run: dict) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """Header and rows of ``trajectory.csv`` (time, explored coordinates, the rest of the
+    state) and the visited positions."""
+    states = run["states"]
+    positions = states[:, dyn.explore_index]
+    rest = np.setdiff1d(np.arange(dyn.n_state), dyn.explore_index)
+    header = ["t"] + [dyn.state_names[i] for i in dyn.explore_index] + \
+        [dyn.state_names[i] for i in rest]
+    table = np.column_stack([run["t"], positions, states[:, rest]])
+    return header, table, positions

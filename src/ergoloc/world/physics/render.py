@@ -108,6 +108,34 @@ def _render_frames(job_path: str) -> None:
     )
 
 
+def _render_with(backend: str, job: str, out: Path, package_root: str,
+                 timeout: float) -> str | None:
+    """Render the frames of ``job`` to ``out`` in a subprocess with one OpenGL backend;
+    ``None`` on success, else the reason it failed (the last line of its error output)."""
+    env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
+    env["PYTHONPATH"] = os.pathsep.join(
+        p for p in (package_root, os.environ.get("PYTHONPATH", "")) if p
+    )
+    code = (
+        "import sys; from ergoloc.world.physics.render import _render_frames; "
+        "_render_frames(sys.argv[1])"
+    )
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-c", code, job],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
+    except subprocess.TimeoutExpired:
+        return "timed out"
+    if proc.returncode == 0 and out.exists():
+        return None
+    lines = (proc.stderr or "").strip().splitlines()
+    return lines[-1] if lines else "failed"
+
+
 def render_animation(
     scene,
     qpos,
@@ -179,29 +207,10 @@ def render_animation(
             out=np.array(str(out)),
         )
         for backend in backends:
-            env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
-            env["PYTHONPATH"] = os.pathsep.join(
-                p for p in (package_root, os.environ.get("PYTHONPATH", "")) if p
-            )
-            code = (
-                "import sys; from ergoloc.world.physics.render import _render_frames; "
-                "_render_frames(sys.argv[1])"
-            )
-            try:
-                proc = subprocess.run(
-                    [sys.executable, "-c", code, job],
-                    env=env,
-                    capture_output=True,
-                    text=True,
-                    timeout=timeout,
-                )
-            except subprocess.TimeoutExpired:
-                errors.append(f"{backend}: timed out")
-                continue
-            if proc.returncode == 0 and out.exists():
+            error = _render_with(backend, job, out, package_root, timeout)
+            if error is None:
                 return out
-            lines = (proc.stderr or "").strip().splitlines()
-            errors.append(f"{backend}: {lines[-1] if lines else 'failed'}")
+            errors.append(f"{backend}: {error}")
     warnings.warn(
         "render_animation: no headless OpenGL backend works, animation skipped ("
         + "; ".join(errors)

@@ -335,41 +335,58 @@ def build_scene(
         f'solref="{body.bump_timeconst:.6g} {body.bump_dampratio:.6g}" solmix="1000" '
         'material="object"'
     )
+    assets, geoms, geom_object = _object_geoms(pieces, s, object_height, obstacle)
+    if walls:
+        wall_attrs = obstacle.replace('material="object"', 'material="wall"')
+        for k, geom in enumerate(_wall_geoms(lo * s, hi * s, wall_thickness, wall_height,
+                                              wall_attrs)):
+            geoms.append(geom)
+            geom_object[f"wall{k}"] = -2
+    xml = _scene_xml(lo, hi, s, start, body, dt_physics, render_size, assets, geoms)
+    return Scene(xml, polygons, geom_object, lo, hi, s, body)
+
+
+def _object_geoms(pieces, scale: float, height: float,
+                  attrs: str) -> tuple[list[str], list[str], dict[str, int]]:
+    """Assets, geoms and the geom-to-object map of the objects' convex pieces."""
     assets, geoms, geom_object = [], [], {}
     for i, obj_pieces in enumerate(pieces):
         for j, piece in enumerate(obj_pieces):
             name = f"object{i}_{j}"
-            asset, geom = _piece_xml(piece, name, s, object_height, obstacle)
+            asset, geom = _piece_xml(piece, name, scale, height, attrs)
             assets.append(asset)
             geoms.append(geom)
             geom_object[name] = i
-    if walls:
-        wall_attrs = obstacle.replace('material="object"', 'material="wall"')
-        t = wall_thickness
-        blo, bhi = lo * s, hi * s
-        cx, cy = 0.5 * (blo + bhi)
-        hx, hy = 0.5 * (bhi - blo)
-        zw = 0.5 * wall_height
-        boxes = [
-            ([blo[0] - 0.5 * t, cy, zw], [0.5 * t, hy + t, zw]),
-            ([bhi[0] + 0.5 * t, cy, zw], [0.5 * t, hy + t, zw]),
-            ([cx, blo[1] - 0.5 * t, zw], [hx + t, 0.5 * t, zw]),
-            ([cx, bhi[1] + 0.5 * t, zw], [hx + t, 0.5 * t, zw]),
-        ]
-        for k, (pos, size) in enumerate(boxes):
-            name = f"wall{k}"
-            geoms.append(
-                f'<geom name="{name}" type="box" pos="{_fmt(pos)}" size="{_fmt(size)}" '
-                f"{wall_attrs}/>"
-            )
-            geom_object[name] = -2
+    return assets, geoms, geom_object
+
+
+def _wall_geoms(blo, bhi, thickness: float, height: float, attrs: str) -> list[str]:
+    """The four wall boxes ``wall0`` to ``wall3`` around the box ``[blo, bhi]`` (metres)."""
+    t = thickness
+    cx, cy = 0.5 * (blo + bhi)
+    hx, hy = 0.5 * (bhi - blo)
+    zw = 0.5 * height
+    boxes = [
+        ([blo[0] - 0.5 * t, cy, zw], [0.5 * t, hy + t, zw]),
+        ([bhi[0] + 0.5 * t, cy, zw], [0.5 * t, hy + t, zw]),
+        ([cx, blo[1] - 0.5 * t, zw], [hx + t, 0.5 * t, zw]),
+        ([cx, bhi[1] + 0.5 * t, zw], [hx + t, 0.5 * t, zw]),
+    ]
+    return [f'<geom name="wall{k}" type="box" pos="{_fmt(pos)}" size="{_fmt(size)}" '
+            f"{attrs}/>" for k, (pos, size) in enumerate(boxes)]
+
+
+def _scene_xml(lo, hi, s: float, start, body: SpheroBody, dt_physics: float, render_size,
+               assets: list[str], geoms: list[str]) -> str:
+    """The MJCF document: floor, camera, light, the given geoms (metres) and the robot at
+    ``start``, with the domain ``[lo, hi]`` and ``start`` in domain units of ``s`` metres."""
     centre = 0.5 * (lo + hi) * s
     half = 0.5 * (hi - lo) * s
     floor_size = _fmt([half[0] + 1.0, half[1] + 1.0, 0.05])
     r = body.radius
     w, h = (int(v) for v in render_size)
     cam_h = camera_height(half, w / h)
-    xml = f"""<mujoco model="sphero_arena">
+    return f"""<mujoco model="sphero_arena">
   <compiler angle="radian"/>
   <option timestep="{dt_physics:.9g}" integrator="implicitfast"/>
   <visual>
@@ -403,4 +420,3 @@ def build_scene(
   <sensor><accelerometer name="{IMU_SENSOR}" site="{IMU_SITE}"/></sensor>
 </mujoco>
 """
-    return Scene(xml, polygons, geom_object, lo, hi, s, body)
