@@ -11,12 +11,16 @@ controller's internal cost weighting), after 20 s and 100 s.  Also reported:
 the controller's median and 95th-percentile step time, and as a sanity check
 the score of 1000 iid samples of the target and of 1000 uniform samples.
 
-Run: ``python benchmarks/bench_ergodic.py`` (prints one JSON object).
+Run: ``python benchmarks/bench_ergodic.py`` (prints one JSON object).  Arguments
+``name=value`` change one controller setting from its default, e.g.
+``python benchmarks/bench_ergodic.py horizon=0.5`` or ``dt=0.05`` or
+``cost_scaling=normalized``; they are recorded under ``settings``.
 """
 
 from __future__ import annotations
 
 import json
+import sys
 import time
 
 import numpy as np
@@ -50,7 +54,25 @@ def mixture_samples(n: int, rng: np.random.Generator) -> np.ndarray:
     return out[:n]
 
 
-def main() -> dict:
+def parse_overrides(args: list[str]) -> dict:
+    """``name=value`` arguments as keyword arguments (numbers where they parse as one)."""
+    out = {}
+    for arg in args:
+        name, sep, text = arg.partition("=")
+        if not sep:
+            raise SystemExit(f"{arg}: expected name=value")
+        try:
+            out[name] = float(text)
+        except ValueError:
+            out[name] = text
+    return out
+
+
+def main(overrides: dict | None = None) -> dict:
+    params = dict(overrides or {})
+    dt = params.pop("dt", DT)
+    if "line_search_steps" in params:
+        params["line_search_steps"] = int(params["line_search_steps"])
     lower, upper = np.zeros(2), np.ones(2)
     basis = CosineBasis(lower, upper, 10)
     phik = basis.coefficients_from_grid(example_density(lower, upper, (100, 100)))
@@ -59,21 +81,21 @@ def main() -> dict:
     start_clock = time.perf_counter()
     for start in STARTS:
         dyn = DoubleIntegrator(2, U_MAX)
-        controller = ErgodicSAC(dyn, basis, DT)
+        controller = ErgodicSAC(dyn, basis, dt, **params)
         controller.set_target(phik)
         run = simulate_coverage(dyn, controller, dyn.initial_state(start), max(CHECKPOINTS),
                                 lower, upper)
         positions = run["states"][:, dyn.explore_index]
         for t in CHECKPOINTS:
-            scores[t].append(trajectory_metric(basis, positions[:int(round(t / DT))], phik))
+            scores[t].append(trajectory_metric(basis, positions[:int(round(t / dt))], phik))
         step_ms.append(1e3 * run["step_seconds"])
     step_ms = np.concatenate(step_ms)
     rng = np.random.default_rng(0)
     result = {
         "benchmark": "ergodic_coverage",
-        "settings": {"dynamics": "double_integrator", "dt": DT, "u_max": U_MAX,
+        "settings": {"dynamics": "double_integrator", "dt": dt, "u_max": U_MAX,
                      "starts": [list(s) for s in STARTS], "n_coeffs": 10,
-                     "controller": "ErgodicSAC defaults", "plant": "hard walls"},
+                     "controller": {"ErgodicSAC defaults but": params}, "plant": "hard walls"},
         "step_ms_median": float(np.median(step_ms)),
         "step_ms_p95": float(np.percentile(step_ms, 95)),
         "steps": int(step_ms.size),
@@ -94,4 +116,4 @@ def main() -> dict:
 
 
 if __name__ == "__main__":
-    print(json.dumps(main(), indent=2))
+    print(json.dumps(main(parse_overrides(sys.argv[1:])), indent=2))

@@ -60,15 +60,9 @@ with ``s = 1`` ("elapsed") or ``1/D^2`` ("normalized") and the barrier ``b`` of
 multiple of ``D sqrt(s)``, so the barrier is scaled alike and keeps the robot
 inside however poor the coverage is.
 
-Defaults, chosen by measurement on ``benchmarks/bench_ergodic.py`` (2-D double
-integrator, dt = 0.1 s, |u| <= 1, Gaussian-mixture target, mean score over
-five starts after 20 s / 100 s): the defaults give 0.0038 / 0.00031
-(dt = 0.05 s: 0.0031 / 0.00028).  Changing one setting: horizon 0.5 s
-0.0065 / 0.00039, 1.0 s 0.0079 / 0.00060; R = 1: 0.0051 / 0.00038, R = 100:
-0.0084 / 0.00051; alpha_gain 5: 0.0060, 40: 0.0054; lambda0 0.2 or 0.5 s:
-0.0041; armijo 0.01: 0.0051 / 0.00044; barrier_weight 30 or 300: 0.0042 or
-0.0050; ``cost_scaling="normalized"``: 0.40 / 0.37, and with R = 1e-7
-0.0064 / 0.00061.
+The defaults were chosen by measurement on the coverage benchmark; the
+numbers and the commands that reproduce them are in the design notes of the
+documentation.
 
 Recommended import::
 

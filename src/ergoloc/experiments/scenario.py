@@ -17,14 +17,10 @@ scenario reference of the documentation.  The free-form tables
 the receiving class (:mod:`ergoloc.experiments.options`), ``[localize.filter]``
 against :class:`~ergoloc.localization.filter_settings.FilterSettings`.
 
-The default exploration floor of stage 1, ``[explore] uniform_weight`` =
-0.75, was measured over 60 s stage 1 runs (SVM, seeds 0-9) of paper-2d,
-l-shape-2d and five-objects-2d: with 0 the robot circles the first objects
-it finds (five-objects-2d found 2-5 of 5); with 0.5 two of ten
-five-objects-2d runs missed an object; with 0.75 every run found every
-object, at an AUC within 0.002 of the 0.5 runs on the paper's scenario.  In
-3-D a half-and-half mix let the objects found first hold the robot while
-others went unvisited.
+The default exploration floor of stage 1, ``[explore] uniform_weight``, mixes
+the likelihood target with the uniform density so that the robot does not
+circle the first objects it finds; how the defaults were measured is in the
+design notes of the documentation.
 
 Every problem in a file -- TOML syntax, a missing or unknown key, a wrong
 type, length or value, an unknown option, an object outside the domain, a

@@ -110,8 +110,8 @@ class ContainedPrior(BoxPrior):
         Share of the weight that must land inside, in (0, 1].  The default
         0.8 rejects poses that park a whole object of a few outside W (a third
         of the mass for three similar objects) while tolerating spurious
-        blobs: on MuJoCo collision models the true pose kept 0.84-1.0 of the
-        mass inside, on the kinematic scenarios 1.0.
+        blobs (the true poses measured are in the design notes of the
+        documentation).
     backend : {"auto", "numpy", "numba"}
         Implementation of :meth:`inside_mass` (:mod:`ergoloc.localization.backends`).
     """

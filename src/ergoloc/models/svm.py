@@ -40,11 +40,8 @@ noise: its decision value there stays on the free side and Platt's sigmoid
 cannot bring the object back.  By default (``class_weight="balanced"``, as
 scikit-learn defines it) each class's samples are weighted inversely to the
 class's share, so the decision boundary follows the contacts; the sigmoid
-fitted afterwards restores calibrated probabilities.  Measured on generated
-layouts 0-23 (60 s of exploration, the layout's seed as trial seed): mean AUC
-0.946 unweighted against 0.966 balanced, mean Brier score 0.0224 against
-0.0179, and 11 against 19 of the 24 subsequent localizations within 0.05 and
-0.1 rad (``ergoloc benchmark --layouts 24 --seed 0``).
+fitted afterwards restores calibrated probabilities (the measurement is in
+the design notes of the documentation).
 
 Recommended import::
 

@@ -23,11 +23,10 @@ what the model ``p(y = 1 | s)`` is a function of.  Positions and states are
 untouched; the sensor samples, and so what a controller observes of them,
 are thinned.
 
-Measured on the bundled ``sphero-experiment`` scenario (MuJoCo Sphero, kernel
-learner with a 3.5 cm bandwidth and prior mean 0.02, seeds 0-9): with
-``min_travel = 0.02`` (2 cm, about a quarter of the robot's diameter)
-stage-1 AUC 0.88-0.95 and 6 of 10 stage-2 runs within 0.05 / 0.1 rad,
-against 0.88-0.93 and 2 of 10 without the gate.
+A robot that stays in contact or rolls slowly otherwise reports the same
+spot many times, and the learner weighs those repeated readings as
+independent evidence; the measurement behind the bundled ``sphero-experiment``
+setting is in the design notes of the documentation.
 
 Recommended import::
 
