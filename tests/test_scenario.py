@@ -371,3 +371,32 @@ def test_filter_settings_reach_the_filter(tmp_path):
     settings = load_scenario(path).localize.filter_settings()
     assert settings.mh_steps == 1 and settings.decorrelation == 0.02
     assert settings.global_sweeps == 3
+
+
+def test_overrides_make_a_new_scenario_and_keep_the_rest(paper):
+    changed = paper.with_overrides(explore_duration=4, localize_duration=2.0, particles=50,
+                                   learner="kernel")
+    assert changed is not paper and changed.source == paper.source
+    assert (changed.explore.duration, changed.explore.learner) == (4.0, "kernel")
+    assert (changed.localize.duration, changed.localize.particles) == (2.0, 50)
+    assert changed.model_copy(update={"explore": paper.explore,
+                                      "localize": paper.localize}) == paper
+    assert paper.with_overrides() is paper
+    assert paper.with_overrides(particles=None).localize == paper.localize
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"explore_duration": 0.0}, "duration"), ({"localize_duration": -1.0}, "duration"),
+    ({"particles": 1}, "particles"), ({"particles": 2.5}, "particles"),
+    ({"learner": "tree"}, "learner"),
+])
+def test_bad_overrides_name_the_field(paper, kwargs, field):
+    with pytest.raises(ValueError, match=f"^{field}: "):
+        paper.with_overrides(**kwargs)
+
+
+def test_localize_overrides_need_a_localize_section():
+    flat = load_scenario("paper-3d")
+    with pytest.raises(ScenarioError, match=r"^paper-3d: localize: .*no \[localize\]"):
+        flat.with_overrides(particles=100)
+    assert flat.with_overrides(explore_duration=1.0).explore.duration == 1.0

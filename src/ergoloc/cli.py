@@ -299,10 +299,9 @@ def explore_command(
     from ergoloc.experiments.rundir import check_target
 
     check_target(out, overwrite=overwrite)
-    sc = _load(scenario)
+    sc = _load(scenario).with_overrides(explore_duration=duration, learner=learner)
     with progress_bar("explore") as progress:
-        result = explore(sc, seed=seed, duration=duration, learner=learner,
-                         controller=controller, progress=progress)
+        result = explore(sc, seed=seed, controller=controller, progress=progress)
     write_explore(result, out, overwrite=overwrite)
     m = result.metrics
     auc = "n/a" if m["auc"] is None else f"{m['auc']:.3f}"
@@ -343,11 +342,10 @@ def localize_command(
     from ergoloc.experiments.rundir import check_target
 
     check_target(out, overwrite=overwrite)
-    sc = _load(scenario)
+    sc = _load(scenario).with_overrides(localize_duration=duration, particles=particles)
     frozen = load_model(model)
     with progress_bar("localize") as progress:
-        result = localize(sc, frozen, seed=seed, duration=duration, particles=particles,
-                          controller=controller, progress=progress)
+        result = localize(sc, frozen, seed=seed, controller=controller, progress=progress)
     write_localize(result, out, overwrite=overwrite)
     m = result.metrics
     est = ", ".join(f"{v:.3f}" for v in m["theta_est"])
@@ -439,11 +437,10 @@ def sweep_command(
     from ergoloc.experiments.sweeps import transform_sweep, write_sweep
 
     check_target(out, overwrite=overwrite)
-    sc = _load(scenario)
+    sc = _load(scenario).with_overrides(localize_duration=duration, particles=particles)
     frozen = load_model(model)
     with progress_bar("transforms") as progress:
-        result = transform_sweep(sc, frozen, n=n, seed=seed, duration=duration,
-                                 particles=particles, jobs=jobs, progress=progress)
+        result = transform_sweep(sc, frozen, n=n, seed=seed, jobs=jobs, progress=progress)
     write_sweep(result, out, overwrite=overwrite)
     s = result["summary"]
     lo, hi = s["success_interval"]

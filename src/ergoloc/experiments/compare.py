@@ -64,8 +64,9 @@ def compare(scenario, *, seeds: int, stage: str = "both",
     Parameters
     ----------
     scenario : str or path-like
-        A bundled scenario name or the path of a scenario TOML file (read
-        again by every trial, also on a remote worker).
+        A bundled scenario name or the path of a scenario TOML file; it is
+        read once, the overrides are applied to it, and every trial (also on
+        a remote worker) receives the resulting scenario.
     seeds : int >= 1
         Seeds ``0 .. seeds-1``.
     stage : {"explore", "localize", "both"}
@@ -74,7 +75,8 @@ def compare(scenario, *, seeds: int, stage: str = "both",
         Local worker processes (joblib); ignored with ``dask_scheduler``.
     dask_scheduler : str, optional
         Address of a running Dask scheduler, e.g. ``tcp://127.0.0.1:8786``.
-    explore_duration, localize_duration, particles : optional overrides
+    explore_duration, localize_duration, particles : optional
+        Overrides, see :meth:`~ergoloc.experiments.scenario.Scenario.with_overrides`.
     progress : callable, optional
         ``progress(done, total)`` as trials finish.
 
@@ -92,10 +94,11 @@ def compare(scenario, *, seeds: int, stage: str = "both",
         raise ValueError(f"{loaded.source}: localize: stage {stage!r} needs a [localize] "
                          "section")
     check_backend(loaded.robot.backend)
-    tasks = [dict(scenario=str(scenario), seed=s, stage=stage,
-                  controllers=tuple(controllers), explore_duration=explore_duration,
-                  localize_duration=localize_duration, particles=particles, panels=(s == 0))
-             for s in range(int(seeds))]
+    if loaded.localize is not None:
+        loaded = loaded.with_overrides(localize_duration=localize_duration, particles=particles)
+    loaded = loaded.with_overrides(explore_duration=explore_duration)
+    tasks = [dict(scenario=loaded, seed=s, stage=stage, controllers=tuple(controllers),
+                  panels=(s == 0)) for s in range(int(seeds))]
     trials = run_tasks(run_trial, tasks, jobs=jobs, dask_scheduler=dask_scheduler,
                        progress=progress)
     return {"summary": summarize(trials, controllers, loaded.name, stage), "trials": trials}

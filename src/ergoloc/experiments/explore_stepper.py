@@ -25,8 +25,7 @@ from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.stepper import StageStepper
 from ergoloc.experiments.streams import integer_seed, trial_streams
 from ergoloc.grids import grid_points
-from ergoloc.models import LEARNERS, GridModel, make_model
-from ergoloc.validation import check_choice
+from ergoloc.models import GridModel, make_model
 from ergoloc.world.robot import Observation
 
 
@@ -88,11 +87,10 @@ class ExploreStepper(StageStepper):
 
     def __init__(self, scenario: Scenario, *, seed: int = 0, duration: float | None = None,
                  learner: str | None = None, controller: str = "ergodic"):
+        scenario = scenario.with_overrides(explore_duration=duration, learner=learner)
         cfg = scenario.explore
-        super().__init__(scenario.robot.dt, scenario.dim,
-                         cfg.duration if duration is None else float(duration))
-        learner = cfg.learner if learner is None else learner
-        check_choice("learner", learner, LEARNERS)
+        super().__init__(scenario.robot.dt, scenario.dim, cfg.duration)
+        learner = cfg.learner
         self.scenario, self.learner, self.seed = scenario, learner, int(seed)
         streams = trial_streams(seed, "explore")
         lower, upper = np.asarray(scenario.domain.lower), np.asarray(scenario.domain.upper)

@@ -28,7 +28,6 @@ from ergoloc.experiments.streams import trial_streams
 from ergoloc.localization import ContactLikelihood, ParticleFilter, expected_information_grid
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.models import GridModel
-from ergoloc.validation import check_integer
 from ergoloc.world.robot import Observation
 
 #: Particles drawn as transparent objects in figures, per frame.
@@ -83,12 +82,11 @@ class LocalizeStepper(StageStepper):
         loc = scenario.require_localize()
         if model.dim != 2:
             raise ValueError(f"model: localization needs a 2-D model, got {model.dim}-D")
-        super().__init__(scenario.robot.dt, 2,
-                         loc.duration if duration is None else float(duration))
-        n_particles = loc.particles if particles is None else particles
-        check_integer("particles", n_particles, 2)
+        scenario = scenario.with_overrides(localize_duration=duration, particles=particles)
+        loc = scenario.localize
+        super().__init__(scenario.robot.dt, 2, loc.duration)
         self.scenario, self.model, self.seed = scenario, model, int(seed)
-        self.n_particles = int(n_particles)
+        self.n_particles = loc.particles
         self._streams = streams = trial_streams(seed, "localize")
         fp, fn = scenario.sensor.false_positive, scenario.sensor.false_negative
         self.likelihood = ContactLikelihood(model, false_positive=fp, false_negative=fn)

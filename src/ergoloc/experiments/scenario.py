@@ -62,7 +62,14 @@ from ergoloc.experiments.bundled import resolve_scenario
 from ergoloc.experiments.options import learner_option_problems, robot_option_problems
 from ergoloc.localization.filter_settings import FilterSettings
 from ergoloc.names import BACKENDS, DYNAMICS, LEARNERS, SENSOR_MODES
-from ergoloc.validation import check_array, check_box, check_choice, check_positive_array
+from ergoloc.validation import (
+    check_array,
+    check_box,
+    check_choice,
+    check_integer,
+    check_positive,
+    check_positive_array,
+)
 from ergoloc.world.environment import Environment, MovedEnvironment
 from ergoloc.world.kinematic import KinematicRobot
 from ergoloc.world.sensor import ContactSensor
@@ -657,6 +664,48 @@ class Scenario(_Table):
             return self.environment(), self.domain.lower, self.domain.upper, self.robot.x0
         loc = self.require_localize()
         return self.moved_environment(), loc.search_lower, loc.search_upper, loc.x0
+
+    def with_overrides(self, *, explore_duration: float | None = None,
+                       localize_duration: float | None = None, particles: int | None = None,
+                       learner: str | None = None) -> Scenario:
+        """A copy with some run settings replaced; ``None`` keeps the scenario's value.
+
+        The one place where the command line's and the callers' overrides
+        meet the scenario: the stages then read every setting from it.
+
+        Parameters
+        ----------
+        explore_duration : float, optional
+            ``explore.duration`` (s, > 0).
+        localize_duration : float, optional
+            ``localize.duration`` (s, > 0).
+        particles : int, optional
+            ``localize.particles`` (>= 2).
+        learner : {"svm", "gp", "kernel"}, optional
+            ``explore.learner``.
+
+        Raises
+        ------
+        ValueError
+            Naming the field of a bad value (``duration``, ``particles``,
+            ``learner``); a :class:`ScenarioError` for a localization
+            setting of a scenario without ``[localize]``.
+        """
+        explore, localize = {}, {}
+        if explore_duration is not None:
+            explore["duration"] = check_positive("duration", explore_duration)
+        if learner is not None:
+            explore["learner"] = str(check_choice("learner", learner, LEARNERS))
+        if localize_duration is not None:
+            localize["duration"] = check_positive("duration", localize_duration)
+        if particles is not None:
+            localize["particles"] = check_integer("particles", particles, 2)
+        update = {}
+        if explore:
+            update["explore"] = self.explore.model_copy(update=explore)
+        if localize:
+            update["localize"] = self.require_localize().model_copy(update=localize)
+        return self.model_copy(update=update) if update else self
 
     def require_localize(self) -> LocalizeConfig:
         """The ``[localize]`` section.

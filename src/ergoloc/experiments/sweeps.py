@@ -76,9 +76,8 @@ def with_theta(scenario: Scenario, theta) -> Scenario:
     return scenario.model_copy(update={"localize": loc})
 
 
-def _one(scenario: Scenario, model: GridModel, theta, seed: int, duration, particles) -> dict:
-    return localize(with_theta(scenario, theta), model, seed=seed, duration=duration,
-                    particles=particles).metrics
+def _one(scenario: Scenario, model: GridModel, theta, seed: int) -> dict:
+    return localize(with_theta(scenario, theta), model, seed=seed).metrics
 
 
 def transform_sweep(scenario: Scenario, model: GridModel, *, n: int = 20, seed: int = 0,
@@ -98,9 +97,10 @@ def transform_sweep(scenario: Scenario, model: GridModel, *, n: int = 20, seed: 
     """
     check_jobs(jobs)
     check_backend(scenario.robot.backend)
+    scenario = scenario.with_overrides(localize_duration=duration, particles=particles)
     thetas = draw_transforms(scenario, n, sweep_generator(seed))
-    tasks = [dict(scenario=scenario, model=model, theta=th, seed=int(seed) + i,
-                  duration=duration, particles=particles) for i, th in enumerate(thetas)]
+    tasks = [dict(scenario=scenario, model=model, theta=th, seed=int(seed) + i)
+             for i, th in enumerate(thetas)]
     runs = run_tasks(_one, tasks, jobs=jobs, progress=progress)
     k = sum(r["success"] for r in runs)
     converged = [r["time_to_converge_s"] for r in runs if r["time_to_converge_s"] is not None]

@@ -49,23 +49,19 @@ def _localization_panel(result) -> dict:
 
 
 def run_trial(scenario: Scenario | str, seed: int, stage: str, controllers: tuple[str, ...],
-              explore_duration: float | None = None, localize_duration: float | None = None,
-              particles: int | None = None, panels: bool = False) -> dict:
+              panels: bool = False) -> dict:
     """Run every controller on one seed.
 
     Parameters
     ----------
     scenario : Scenario or str
-        A validated scenario, or a bundled scenario name or scenario TOML
-        file (read in the worker).
+        A validated scenario (with any overrides applied, see
+        :meth:`~ergoloc.experiments.scenario.Scenario.with_overrides`), or a
+        bundled scenario name or scenario TOML file (read in the worker).
     seed : int
     stage : {"explore", "localize", "both"}
     controllers : tuple of str
         Names from :data:`ergoloc.experiments.controllers.CONTROLLERS`.
-    explore_duration, localize_duration : float, optional
-        Override the scenario's durations.
-    particles : int, optional
-        Override ``localize.particles``.
     panels : bool
         Also return the arrays of the Fig. 6 panels.
 
@@ -87,7 +83,7 @@ def run_trial(scenario: Scenario | str, seed: int, stage: str, controllers: tupl
     if stage in ("explore", "both"):
         for name in controllers:
             try:
-                result = explore(scenario, seed=seed, duration=explore_duration, controller=name)
+                result = explore(scenario, seed=seed, controller=name)
             except Exception as err:  # noqa: BLE001 - a failed run must not sink the others
                 rows.append(_error_row(scenario.name, "explore", name, seed, err))
                 continue
@@ -99,15 +95,14 @@ def run_trial(scenario: Scenario | str, seed: int, stage: str, controllers: tupl
     if stage in ("localize", "both"):
         if ergodic_model is None:
             try:
-                ergodic_model = explore(scenario, seed=seed, duration=explore_duration).model
+                ergodic_model = explore(scenario, seed=seed).model
             except Exception as err:  # noqa: BLE001
                 rows.extend(_error_row(scenario.name, "localize", name, seed, err)
                             for name in controllers)
                 controllers = ()
         for name in controllers:
             try:
-                result = localize(scenario, ergodic_model, seed=seed, duration=localize_duration,
-                                  particles=particles, controller=name)
+                result = localize(scenario, ergodic_model, seed=seed, controller=name)
             except Exception as err:  # noqa: BLE001
                 rows.append(_error_row(scenario.name, "localize", name, seed, err))
                 continue
