@@ -16,6 +16,7 @@ from ergoloc.validation import (
     check_positive,
     check_positive_array,
     check_rate,
+    check_weights,
 )
 
 
@@ -68,3 +69,12 @@ def test_valid_values_come_back_in_their_working_type():
 def test_bad_values_name_the_field_and_the_rule(check, message):
     with pytest.raises(ValueError, match=message):
         check()
+
+
+def test_weights_must_be_non_negative_with_a_positive_sum():
+    np.testing.assert_array_equal(check_weights("w", [0, 2], 2), [0.0, 2.0])
+    for bad in ([0, 0], [1, -1], [1, np.nan]):
+        with pytest.raises(ValueError, match="^w: must be"):
+            check_weights("w", bad, 2)
+    with pytest.raises(ValueError, match=r"^w: must have shape \(3,\)"):
+        check_weights("w", [1, 1], 3)

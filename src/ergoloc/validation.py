@@ -177,6 +177,15 @@ def check_positive_array(name: str, value, shape=None) -> np.ndarray:
     return arr
 
 
+def check_weights(name: str, value, n: int) -> np.ndarray:
+    """Return ``n`` weights as a float array if they are finite, >= 0 and not all zero
+    (not normalized)."""
+    arr = check_array(name, value, (n,))
+    if np.any(arr < 0) or not arr.sum() > 0:
+        raise ValueError(f"{name}: must be >= 0 with a positive sum, got {_show(arr)}")
+    return arr
+
+
 def check_box(lower, upper, *, names=("lower", "upper"),
               dim: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Return an axis-aligned box as two finite float arrays of shape ``(v,)``.

@@ -37,6 +37,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import xlogy
 
+from ergoloc.validation import check_weights
+
 
 def _check_probabilities(p, name: str, ndim: int) -> np.ndarray:
     arr = np.asarray(p, dtype=float)
@@ -100,11 +102,7 @@ def mutual_information(p, weights) -> np.ndarray:
         (non-negative by concavity of ``H_b``; rounding below 0 is set to 0).
     """
     prob = _check_probabilities(p, "p", 2)
-    w = np.asarray(weights, dtype=float)
-    if w.shape != (prob.shape[0],):
-        raise ValueError(f"weights: must have shape ({prob.shape[0]},) to match p, got {w.shape}")
-    if not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
-        raise ValueError("weights: must be finite, >= 0, with a positive sum")
+    w = check_weights("weights", weights, prob.shape[0])
     w = w / w.sum()
     marginal = np.clip(w @ prob, 0.0, 1.0)
     conditional = w @ binary_entropy(prob)

@@ -32,7 +32,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ergoloc.grids import as_box, cell_centres, grid_points
-from ergoloc.validation import check_integer
+from ergoloc.validation import check_array, check_integer, check_weights
 
 
 def _outer_rows(tables: list[np.ndarray]) -> np.ndarray:
@@ -272,18 +272,13 @@ class CosineBasis:
         pts = self._points(points)
         if pts.shape[0] == 0:
             raise ValueError("points: must contain at least one sample")
-        if not np.all(np.isfinite(pts)):
-            raise ValueError("points: must be finite")
+        check_array("points", pts)
         if np.any(pts < self.lower) or np.any(pts > self.upper):
             raise ValueError("points: must lie inside the box [lower, upper]")
         if weights is None:
             w = np.full(pts.shape[0], 1.0 / pts.shape[0])
         else:
-            w = np.asarray(weights, dtype=float)
-            if w.shape != (pts.shape[0],):
-                raise ValueError(f"weights: must have shape ({pts.shape[0]},), got {w.shape}")
-            if not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
-                raise ValueError("weights: must be finite, non-negative and not all zero")
+            w = check_weights("weights", weights, pts.shape[0])
             w = w / w.sum()
         return self.weighted_sum(pts, w)
 

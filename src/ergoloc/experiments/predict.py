@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ergoloc.models import GridModel
+from ergoloc.validation import check_array
 
 
 def load_model(path) -> GridModel:
@@ -40,9 +41,7 @@ def read_points(path, dim: int) -> np.ndarray:
     if table.shape[1] != dim:
         raise ValueError(f"points: expected {dim} columns (x,y{',z' if dim == 3 else ''}) for a "
                          f"{dim}-D model, got {table.shape[1]}")
-    if not np.all(np.isfinite(table)):
-        raise ValueError("points: values must be finite")
-    return table
+    return check_array("points", table)
 
 
 def predict_points(model_path, points_path) -> np.ndarray:

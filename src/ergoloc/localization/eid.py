@@ -58,6 +58,7 @@ from ergoloc.validation import (
     check_integer,
     check_interval,
     check_positive,
+    check_weights,
 )
 from ergoloc.world.transform import inverse, inverse_jacobian
 
@@ -66,12 +67,9 @@ _BLOCK = 1 << 14
 
 def _belief_sample(particles, weights, n_samples: int, rng: np.random.Generator):
     th = np.asarray(particles, dtype=float)
-    w = np.asarray(weights, dtype=float)
     if th.ndim != 2 or th.shape[1] != 3 or th.shape[0] == 0:
         raise ValueError(f"particles: must have shape (P, 3) with P >= 1, got {th.shape}")
-    if w.shape != (th.shape[0],) or np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
-        raise ValueError(f"weights: must be {th.shape[0]} finite non-negative numbers with a "
-                         "positive sum")
+    w = check_weights("weights", weights, th.shape[0])
     check_integer("n_samples", n_samples, 1)
     w = w / w.sum()
     if th.shape[0] <= n_samples:

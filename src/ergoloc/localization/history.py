@@ -37,7 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.localization.measurement import model_cell
-from ergoloc.validation import check_non_negative, check_positive
+from ergoloc.validation import check_array, check_non_negative, check_positive
 
 
 class MeasurementHistory:
@@ -141,9 +141,7 @@ class MeasurementHistory:
         counted : ndarray of bool, shape (N,)
             False for readings dropped by the decorrelation.
         """
-        pts = np.asarray(points, dtype=float)
-        if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
-            raise ValueError(f"points: must be a finite array of shape (N, 2), got {pts.shape}")
+        pts = check_array("points", points, (None, 2))
         y = np.asarray(readings, dtype=bool)
         snapped = self.snap(pts)
         keys = np.floor(pts / self.cell_size).astype(np.int64) if self.cell_size else snapped

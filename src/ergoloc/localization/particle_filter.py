@@ -38,7 +38,7 @@ from ergoloc.localization.likelihood import ContactLikelihood, as_readings
 from ergoloc.localization.moves import Move, MoveContext, ParticleState, make_moves, metropolis
 from ergoloc.localization.prior import filter_prior
 from ergoloc.localization.resampling import effective_sample_size, systematic_resample
-from ergoloc.validation import check_generator, check_instance, check_integer
+from ergoloc.validation import check_array, check_generator, check_instance, check_integer
 
 
 class ParticleFilter:
@@ -184,9 +184,7 @@ class ParticleFilter:
             Search-space positions of the readings (N may be 0).
         readings : array_like of {0, 1}, shape (N,)
         """
-        pts = np.asarray(points, dtype=float)
-        if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
-            raise ValueError(f"points: must be a finite array of shape (N, 2), got {pts.shape}")
+        pts = check_array("points", points, (None, 2))
         y = as_readings(readings, pts.shape[0])
         if pts.shape[0] == 0:
             return

@@ -21,7 +21,13 @@ import numpy as np
 from ergoloc.grids import grid_points
 from ergoloc.localization.backends import compiled, use_compiled
 from ergoloc.localization.measurement import model_cell
-from ergoloc.validation import check_box, check_interval, check_non_negative
+from ergoloc.validation import (
+    check_array,
+    check_box,
+    check_interval,
+    check_non_negative,
+    check_weights,
+)
 from ergoloc.world.transform import apply, wrap_angle
 
 _TWO_PI = 2.0 * np.pi
@@ -123,16 +129,10 @@ class ContainedPrior(BoxPrior):
                  margin: float = 0.0, min_mass: float = 0.8, backend: str = "auto"):
         super().__init__(lower, upper)
         self._compiled = use_compiled(backend)
-        pts = np.asarray(support, dtype=float)
-        w = np.asarray(weights, dtype=float)
-        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] == 0 or not np.all(
-                np.isfinite(pts)):
-            raise ValueError(f"support: must be a finite (K, 2) array with K >= 1, got "
-                             f"{pts.shape}")
-        if w.shape != (pts.shape[0],) or not np.all(np.isfinite(w)) or np.any(w < 0) or not (
-                w.sum() > 0):
-            raise ValueError(f"weights: must be {pts.shape[0]} non-negative numbers, not all "
-                             "zero")
+        pts = check_array("support", support, (None, 2))
+        if pts.shape[0] == 0:
+            raise ValueError("support: must hold at least one point, got none")
+        w = check_weights("weights", weights, pts.shape[0])
         check_non_negative("margin", margin)
         check_interval("min_mass", min_mass, 0.0, 1.0, closed="right")
         self.support = pts

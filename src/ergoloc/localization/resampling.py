@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.validation import check_integer
+
 
 def normalize_log_weights(log_weights) -> np.ndarray:
     """Normalized weights from log-weights.
@@ -73,9 +75,7 @@ def systematic_resample(weights, rng: np.random.Generator, n: int | None = None)
     if w.ndim != 1 or w.size == 0 or np.any(w < 0) or not np.isclose(np.sum(w), 1.0):
         raise ValueError("weights: must be a non-empty 1-D array of non-negative numbers "
                          "summing to 1")
-    n = w.size if n is None else int(n)
-    if n < 1:
-        raise ValueError(f"n: must be >= 1, got {n}")
+    n = w.size if n is None else check_integer("n", n, 1)
     positions = (rng.random() + np.arange(n)) / n
     cumulative = np.cumsum(w)
     cumulative[np.flatnonzero(w)[-1]:] = 1.0

@@ -32,6 +32,8 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
+from ergoloc.validation import check_array
+
 #: The label set of every contact model: 0 = no contact, 1 = contact.
 CLASSES = np.array([0, 1])
 
@@ -85,9 +87,7 @@ def check_points(X, dim: int | None = None) -> np.ndarray:
         raise ValueError(f"X: must have shape (N, v) with v >= 1, got {X.shape}")
     if dim is not None and X.shape[1] != dim:
         raise ValueError(f"X: expected {dim} columns (one per coordinate), got {X.shape[1]}")
-    if not np.all(np.isfinite(X)):
-        raise ValueError("X: must be finite (no NaN or inf)")
-    return X
+    return check_array("X", X)
 
 
 def as_generator(random_state) -> np.random.Generator:

@@ -39,7 +39,7 @@ import numpy as np
 from ergoloc.grids import as_box, grid_points
 from ergoloc.models.base import check_points
 from ergoloc.models.interp import interpolate
-from ergoloc.validation import check_interval, check_noise_rates
+from ergoloc.validation import check_array, check_interval, check_noise_rates
 
 #: Version of the ``model.npz`` layout written by :meth:`GridModel.save`.
 FORMAT_VERSION = 1
@@ -79,8 +79,7 @@ class GridModel:
         if gradient.shape != values.shape + (v,):
             raise ValueError(f"gradient: must have shape {values.shape + (v,)}, "
                              f"got {gradient.shape}")
-        if not np.all(np.isfinite(gradient)):
-            raise ValueError("gradient: must be finite")
+        check_array("gradient", gradient)
         check_interval("outside_value", outside_value, 0.0, 1.0, closed="both")
         for name, text in (("scenario", scenario), ("learner", learner)):
             if not isinstance(text, str):

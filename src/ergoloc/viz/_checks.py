@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ergoloc.validation import check_box, check_integer, check_number, check_positive
+from ergoloc.validation import check_array, check_box, check_integer, check_number, check_positive
 
 
 def as_float(name: str, value: Any) -> np.ndarray:
@@ -30,9 +30,7 @@ def as_float(name: str, value: Any) -> np.ndarray:
 
 def finite(name: str, arr: np.ndarray) -> np.ndarray:
     """Return ``arr`` after checking that every entry is finite."""
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: must be finite (no NaN or inf)")
-    return arr
+    return check_array(name, arr)
 
 
 def scalar(name: str, value: Any, *, positive: bool = False) -> float:
