@@ -90,9 +90,8 @@ def compare(scenario, *, seeds: int, stage: str = "both",
     controllers = check_controllers(controllers)
     check_jobs(jobs)
     loaded = load_scenario(scenario)
-    if stage != "explore" and loaded.localize is None:
-        raise ValueError(f"{loaded.source}: localize: stage {stage!r} needs a [localize] "
-                         "section")
+    if stage != "explore":
+        loaded.require_localize()
     check_backend(loaded.robot.backend)
     if loaded.localize is not None:
         loaded = loaded.with_overrides(localize_duration=localize_duration, particles=particles)
