@@ -151,11 +151,11 @@ BAD_2D = [
     ([("radius = 0.10", "radius = 0.10\ncolour = 3")], "objects[0].colour", "unknown key"),
     ([("radius = 0.10\n", "")], "objects[0].radius", "missing required key"),
     ([("center = [0.25, 0.70]", "center = [0.25, 0.70, 0.1]")], "objects[0].center",
-     "must have 2 coordinates"),
+     "must have shape (2,)"),
     ([("center = [0.25, 0.70]", "center = [0.05, 0.70]")], "objects[0]",
      "must lie inside the domain"),
     ([("size = [0.18, 0.18]", "size = [0.18, 0.0]")], "objects[1].size", "must be > 0"),
-    ([("radii = [0.16, 0.07]", "radii = [0.16]")], "objects[2].radii", "must have 2"),
+    ([("radii = [0.16, 0.07]", "radii = [0.16]")], "objects[2].radii", "must have shape (2,)"),
     ([(CIRCLE, BOW_TIE)], "objects[0].vertices", "edges 0 and 2 intersect"),
     ([("name = \"paper-2d\"", "name = \"paper 2d\"")], "name", "must be non-empty"),
     ([("name = \"paper-2d\"\n", "")], "name", "missing required key"),
@@ -169,13 +169,13 @@ BAD_2D = [
     ([('x0 = [0.1, 0.1]\n', 'x0 = [1.5, 0.1]\n', 1)], "robot.x0", "must lie in the domain"),
     ([('x0 = [0.1, 0.1]\n', 'x0 = [0.25, 0.7]\n', 1)], "robot.x0",
      "must not start inside objects[0]"),
-    ([('x0 = [0.1, 0.1]\n', 'x0 = [0.1]\n', 1)], "robot.x0", "must have 2 numbers"),
+    ([('x0 = [0.1, 0.1]\n', 'x0 = [0.1]\n', 1)], "robot.x0", "must have shape (2,)"),
     ([(REMOVE_SENSOR, "")], "sensor", "missing required key"),
     ([("rate_hz = 20.0", "rate_hz = -5.0")], "sensor.rate_hz", "must be > 0"),
     ([("false_positive = 0.0", "false_positive = 1.5")], "sensor.false_positive",
-     "must be in [0, 1]"),
+     "must be in [0, 1)"),
     ([("false_positive = 0.0", "false_positive = 0.6"),
-      ("false_negative = 0.0", "false_negative = 0.5")], "sensor.false_negative", "must be < 1"),
+      ("false_negative = 0.0", "false_negative = 0.5")], "sensor.false_positive", "must be < 1"),
     ([('mode = "overlap"', 'mode = "collision"')], "sensor.mode", "physics or hardware backend"),
     ([("false_negative = 0.0", "false_negative = 0.0\nmin_travel = -0.1")], "sensor.min_travel",
      "must be >= 0, got -0.1"),
@@ -188,7 +188,8 @@ BAD_2D = [
     ([("duration = 60.0\ntheta", "duration = 0.0\ntheta")], "localize.duration", "must be > 0"),
     ([("particles = 1000", "particles = true")], "localize.particles", "must be an integer"),
     ([("particles = 1000", "particles = 1")], "localize.particles", "must be >= 2"),
-    ([("theta = [0.5, 0.6, -1.1]", "theta = [0.5, 0.6]")], "localize.theta", "must have 3"),
+    ([("theta = [0.5, 0.6, -1.1]", "theta = [0.5, 0.6]")], "localize.theta",
+     "must have shape (3,)"),
     ([("theta = [0.5, 0.6, -1.1]", "theta = [1.1, 0.6, -1.1]")], "localize.theta",
      "moves objects[0] out of the search space"),
     ([("theta = [0.5, 0.6, -1.1]", "theta = [0.5, 1.1, -1.1]")], "localize.theta",
@@ -196,7 +197,7 @@ BAD_2D = [
     ([("prior_upper = [1.2, 1.0, 3.141592653589793]", "prior_upper = [1.2, 1.0, -3.2]")],
      "localize.prior_upper", "must be > prior_lower"),
     ([("search_upper = [1.2, 1.2]", "search_upper = [1.2, 1.2, 1.0]")], "localize.search_upper",
-     "must have 2"),
+     "must have shape (2,)"),
     ([("particles = 1000\nx0 = [0.1, 0.1]", "particles = 1000\nx0 = [1.3, 0.1]")], "localize.x0",
      "must lie in the search space"),
     ([("particles = 1000\nx0 = [0.1, 0.1]", "particles = 1000\nx0 = [0.56, 0.91]")],
@@ -354,7 +355,7 @@ def test_unicycle_takes_one_bound_per_input(bound, ok):
 @pytest.mark.parametrize("table, message", [
     ("mh_stepz = 3", "localize.filter.mh_stepz: unknown filter setting"),
     ("mh_steps = -3", "localize.filter.mh_steps: must be an integer >= 0"),
-    ("global_std = [0.01]", "localize.filter.global_std: must be 2 numbers > 0"),
+    ("global_std = [0.01]", r"localize.filter.global_std: must have shape \(2,\)"),
 ])
 def test_filter_settings_are_validated_at_load(tmp_path, table, message):
     path = tmp_path / "s.toml"
@@ -395,3 +396,40 @@ def test_collision_defaults_sit_under_the_files_own_settings():
     assert own.explore.learner_options == {"bandwidth": 0.05, "prior_a": 0.02, "prior_b": 0.98}
     table["explore"].update(learner="svm", learner_options={})
     assert scenario_from_dict(table).explore.learner_options == {}
+
+
+def test_overrides_make_a_new_scenario_and_keep_the_rest(paper):
+    changed = paper.with_overrides(explore_duration=4, localize_duration=2.0, particles=50,
+                                   learner="kernel")
+    assert changed is not paper and changed.source == paper.source
+    assert (changed.explore.duration, changed.explore.learner) == (4.0, "kernel")
+    assert (changed.localize.duration, changed.localize.particles) == (2.0, 50)
+    assert changed.model_copy(update={"explore": paper.explore,
+                                      "localize": paper.localize}) == paper
+    assert paper.with_overrides() is paper
+    assert paper.with_overrides(particles=None).localize == paper.localize
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"explore_duration": 0.0}, "duration"), ({"localize_duration": -1.0}, "duration"),
+    ({"particles": 1}, "particles"), ({"particles": 2.5}, "particles"),
+    ({"learner": "tree"}, "learner"),
+])
+def test_bad_overrides_name_the_field(paper, kwargs, field):
+    with pytest.raises(ValueError, match=f"^{field}: "):
+        paper.with_overrides(**kwargs)
+
+
+def test_localize_overrides_need_a_localize_section():
+    flat = load_scenario("paper-3d")
+    with pytest.raises(ScenarioError, match=r"^paper-3d: localize: .*no \[localize\]"):
+        flat.with_overrides(particles=100)
+    assert flat.with_overrides(explore_duration=1.0).explore.duration == 1.0
+
+
+def test_a_learner_override_brings_that_learners_own_defaults():
+    sphero = load_scenario("sphero-experiment")
+    assert sphero.with_overrides(learner="svm").explore.learner_options == {}
+    kernel = sphero.with_overrides(learner="svm").with_overrides(learner="kernel")
+    assert kernel.explore.learner_options == sphero.explore.learner_options
+    assert sphero.with_overrides(learner="kernel") is sphero

@@ -26,7 +26,7 @@ from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.stepper import StageStepper, solid_depth
 from ergoloc.experiments.streams import integer_seed, trial_streams
 from ergoloc.grids import grid_points
-from ergoloc.models import LEARNERS, GridModel, make_model
+from ergoloc.models import GridModel, make_model
 from ergoloc.world.robot import Observation
 
 
@@ -55,7 +55,8 @@ def exploration_target(likelihood: np.ndarray, uniform_weight: float) -> np.ndar
 
 
 def _learner_params(scenario: Scenario, learner: str) -> dict:
-    params = dict(scenario.explore.learner_options) if learner == scenario.explore.learner else {}
+    params = (dict(scenario.explore.learner_options) if learner == scenario.explore.learner
+              else scenario.learner_defaults(learner))
     if learner == "kernel":
         params.setdefault("outside", "ignore")
     return params
@@ -88,12 +89,10 @@ class ExploreStepper(StageStepper):
 
     def __init__(self, scenario: Scenario, *, seed: int = 0, duration: float | None = None,
                  learner: str | None = None, controller: str = "ergodic"):
+        scenario = scenario.with_overrides(explore_duration=duration, learner=learner)
         cfg = scenario.explore
-        super().__init__(scenario.robot.dt, scenario.dim,
-                         cfg.duration if duration is None else float(duration))
-        learner = cfg.learner if learner is None else learner
-        if learner not in LEARNERS:
-            raise ValueError(f"learner: must be one of {', '.join(LEARNERS)}, got {learner!r}")
+        super().__init__(scenario.robot.dt, scenario.dim, cfg.duration)
+        learner = cfg.learner
         self.scenario, self.learner, self.seed = scenario, learner, int(seed)
         streams = trial_streams(seed, "explore")
         lower, upper = np.asarray(scenario.domain.lower), np.asarray(scenario.domain.upper)

@@ -23,7 +23,7 @@ from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.explore_stepper import exploration_target
 from ergoloc.experiments.robots import make_robot
 from ergoloc.experiments.scenario import Scenario
-from ergoloc.experiments.stepper import StageStepper, solid_depth
+from ergoloc.experiments.stepper import StageStepper, frame_indices, solid_depth
 from ergoloc.experiments.streams import trial_streams
 from ergoloc.grids import grid_points
 from ergoloc.localization import ContactLikelihood, ParticleFilter, expected_information_grid
@@ -33,8 +33,6 @@ from ergoloc.world.robot import Observation
 
 #: Particles drawn as transparent objects in figures, per frame.
 BELIEF_DRAWN = 12
-#: Most frames (figure snapshots) of a run.
-MAX_FRAMES = 60
 #: Particles sampled (by weight) for the EER mutual-information score.
 EER_PARTICLES = 300
 
@@ -82,19 +80,14 @@ class LocalizeStepper(StageStepper):
     def __init__(self, scenario: Scenario, model: GridModel, *, seed: int = 0,
                  duration: float | None = None, particles: int | None = None,
                  controller: str = "ergodic"):
-        loc = scenario.localize
-        if loc is None:
-            raise ValueError(f"{scenario.source}: localize: the scenario has no [localize] "
-                             "section")
+        loc = scenario.require_localize()
         if model.dim != 2:
             raise ValueError(f"model: localization needs a 2-D model, got {model.dim}-D")
-        super().__init__(scenario.robot.dt, 2,
-                         loc.duration if duration is None else float(duration))
-        n_particles = loc.particles if particles is None else particles
-        if int(n_particles) != n_particles or n_particles < 2:
-            raise ValueError(f"particles: must be an integer >= 2, got {n_particles}")
+        scenario = scenario.with_overrides(localize_duration=duration, particles=particles)
+        loc = scenario.localize
+        super().__init__(scenario.robot.dt, 2, loc.duration)
         self.scenario, self.model, self.seed = scenario, model, int(seed)
-        self.n_particles = int(n_particles)
+        self.n_particles = loc.particles
         self._streams = streams = trial_streams(seed, "localize")
         fp, fn = scenario.sensor.false_positive, scenario.sensor.false_negative
         self.likelihood = ContactLikelihood(model, false_positive=fp, false_negative=fn)
@@ -110,8 +103,7 @@ class LocalizeStepper(StageStepper):
         self._solid_depth = solid_depth(scenario, self.robot)
         self._eid_points = grid_points(self._lower, self._upper, (loc.eid_grid,) * 2)
         self._draw_rng = np.random.default_rng(streams["eid"].integers(2**63))
-        self._frame_steps = set(np.linspace(0, self.steps - 1, min(MAX_FRAMES, self.steps))
-                                .round().astype(int))
+        self._frame_steps = set(frame_indices(self.steps).tolist())
         self._next_eid = loc.eid_period
         self.eid: np.ndarray | None = None
         self.estimate = self.covariance = None
@@ -147,12 +139,9 @@ class LocalizeStepper(StageStepper):
 
     def _eid_grid(self) -> np.ndarray:
         loc = self.scenario.localize
-        sensor = self.scenario.sensor
-        eid = expected_information_grid(self.model, self.pf.particles, self.pf.weights,
+        eid = expected_information_grid(self.likelihood, self.pf.particles, self.pf.weights,
                                         self._lower, self._upper, (loc.eid_grid, loc.eid_grid),
-                                        rng=self._streams["eid"],
-                                        false_positive=sensor.false_positive,
-                                        false_negative=sensor.false_negative)
+                                        rng=self._streams["eid"])
         target = exploration_target(eid, loc.uniform_weight) if loc.uniform_weight else eid
         return self._reachable(target, self._eid_points)
 

@@ -17,14 +17,10 @@ scenario reference of the documentation.  The free-form tables
 the receiving class (:mod:`ergoloc.experiments.options`), ``[localize.filter]``
 against :class:`~ergoloc.localization.filter_settings.FilterSettings`.
 
-The default exploration floor of stage 1, ``[explore] uniform_weight`` =
-0.75, was measured over 60 s stage 1 runs (SVM, seeds 0-9) of paper-2d,
-l-shape-2d and five-objects-2d: with 0 the robot circles the first objects
-it finds (five-objects-2d found 2-5 of 5); with 0.5 two of ten
-five-objects-2d runs missed an object; with 0.75 every run found every
-object, at an AUC within 0.002 of the 0.5 runs on the paper's scenario.  In
-3-D a half-and-half mix let the objects found first hold the robot while
-others went unvisited.
+The default exploration floor of stage 1, ``[explore] uniform_weight``, mixes
+the likelihood target with the uniform density so that the robot does not
+circle the first objects it finds; how the defaults were measured is in the
+design notes of the documentation.
 
 Every problem in a file -- TOML syntax, a missing or unknown key, a wrong
 type, length or value, an unknown option, an object outside the domain, a
@@ -66,6 +62,14 @@ from ergoloc.experiments.bundled import resolve_scenario
 from ergoloc.experiments.options import learner_option_problems, robot_option_problems
 from ergoloc.localization.filter_settings import FilterSettings
 from ergoloc.names import BACKENDS, DYNAMICS, LEARNERS, SENSOR_MODES
+from ergoloc.validation import (
+    check_array,
+    check_box,
+    check_choice,
+    check_integer,
+    check_positive,
+    check_positive_array,
+)
 from ergoloc.world.environment import Environment, MovedEnvironment
 from ergoloc.world.kinematic import KinematicRobot
 from ergoloc.world.sensor import ContactSensor
@@ -128,17 +132,12 @@ class _Table(BaseModel):
 
 
 def _check_length(name: str, values: list[float], n: int) -> None:
-    if len(values) != n:
-        raise ValueError(f"{name}: must have {n} numbers, got {len(values)}")
+    check_array(name, values, (n,))
 
 
 def _check_box(lower_name: str, upper_name: str, lower: list[float], upper: list[float],
                n: int) -> None:
-    _check_length(lower_name, lower, n)
-    _check_length(upper_name, upper, n)
-    if any(lo >= hi for lo, hi in zip(lower, upper, strict=True)):
-        raise ValueError(f"{upper_name}: must be > {lower_name} on every axis, got "
-                         f"{lower_name}={lower} {upper_name}={upper}")
+    check_box(lower, upper, names=(lower_name, upper_name), dim=n)
 
 
 def _inside(point, lower, upper) -> bool:
@@ -150,6 +149,11 @@ def _box_inside(inner_lo, inner_hi, lower, upper) -> bool:
     lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
     tol = 1e-9 * float(np.max(hi - lo))
     return bool(np.all(inner_lo >= lo - tol) and np.all(inner_hi <= hi + tol))
+
+
+def _collision_2d(mode: str, dim: int) -> bool:
+    """Whether the collision defaults apply: collision sensing in a planar domain."""
+    return mode == "collision" and dim == 2
 
 
 def _fmt(values) -> str:
@@ -558,7 +562,7 @@ class Scenario(_Table):
         if domain is None:
             return value
         sensor = info.data.get("sensor")
-        collision = sensor is not None and sensor.mode == "collision" and domain.dim == 2
+        collision = sensor is not None and _collision_2d(sensor.mode, domain.dim)
         update = {}
         if value.uniform_weight is None:
             update["uniform_weight"] = DEFAULT_UNIFORM_WEIGHT[domain.dim]
@@ -568,6 +572,13 @@ class Scenario(_Table):
             defaults = COLLISION_DEFAULTS["learner_options"][value.learner]
             update["learner_options"] = {**defaults, **value.learner_options}
         return value.model_copy(update=update)
+
+    def learner_defaults(self, learner: str) -> dict:
+        """The options a learner gets when the file sets none: its collision defaults with
+        collision sensing in 2-D, else none."""
+        if _collision_2d(self.sensor.mode, self.dim):
+            return dict(COLLISION_DEFAULTS["learner_options"][learner])
+        return {}
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -597,9 +608,7 @@ class Scenario(_Table):
     def _check_input_bound(self) -> None:
         u_max = self.robot.u_max
         values = u_max if isinstance(u_max, list) else [u_max]
-        if not values or not all(math.isfinite(v) and v > 0 for v in values):
-            raise ValueError(f"robot.u_max: must be > 0 (one number, or one per input), got "
-                             f"{u_max}")
+        check_positive_array("robot.u_max", values, (len(values) or 1,))
         if isinstance(u_max, list) and self.robot.backend != "kinematic":
             raise ValueError(f"robot.u_max: the {self.robot.backend} backend takes one number, "
                              f"got {u_max}")
@@ -648,7 +657,7 @@ class Scenario(_Table):
 
     def moved_environment(self) -> MovedEnvironment:
         """The environment moved by the true ``localize.theta`` (queried in W)."""
-        loc = self._require_localize()
+        loc = self.require_localize()
         return MovedEnvironment(self.environment(), loc.theta, self.domain.centre)
 
     def dynamics(self) -> ControlAffine:
@@ -668,17 +677,83 @@ class Scenario(_Table):
         rng : numpy.random.Generator, optional
             Sensor-noise generator.
         """
-        if stage == "explore":
-            return KinematicRobot(self.dynamics(), self.environment(), self.contact_sensor(),
-                                  self.domain.lower, self.domain.upper, self.robot.x0, rng=rng)
-        if stage == "localize":
-            loc = self._require_localize()
-            return KinematicRobot(self.dynamics(), self.moved_environment(),
-                                  self.contact_sensor(), loc.search_lower, loc.search_upper,
-                                  loc.x0, rng=rng)
-        raise ValueError(f"stage: must be 'explore' or 'localize', got {stage!r}")
+        environment, lower, upper, x0 = self.stage_world(stage)
+        return KinematicRobot(self.dynamics(), environment, self.contact_sensor(), lower, upper,
+                              x0, rng=rng)
 
-    def _require_localize(self) -> LocalizeConfig:
+    def stage_world(self, stage: str) -> tuple[Environment | MovedEnvironment, list[float],
+                                               list[float], list[float]]:
+        """Where a stage runs: ``(environment, lower, upper, x0)``.
+
+        Parameters
+        ----------
+        stage : {"explore", "localize"}
+            ``"explore"``: the environment in P, the domain and ``robot.x0``.
+            ``"localize"``: the moved environment, the search space W and
+            ``localize.x0``.
+
+        Raises
+        ------
+        ScenarioError
+            For ``"localize"`` when the scenario has no ``[localize]`` section.
+        """
+        check_choice("stage", stage, ("explore", "localize"))
+        if stage == "explore":
+            return self.environment(), self.domain.lower, self.domain.upper, self.robot.x0
+        loc = self.require_localize()
+        return self.moved_environment(), loc.search_lower, loc.search_upper, loc.x0
+
+    def with_overrides(self, *, explore_duration: float | None = None,
+                       localize_duration: float | None = None, particles: int | None = None,
+                       learner: str | None = None) -> Scenario:
+        """A copy with some run settings replaced; ``None`` keeps the scenario's value.
+
+        The one place where the command line's and the callers' overrides
+        meet the scenario: the stages then read every setting from it.
+
+        Parameters
+        ----------
+        explore_duration : float, optional
+            ``explore.duration`` (s, > 0).
+        localize_duration : float, optional
+            ``localize.duration`` (s, > 0).
+        particles : int, optional
+            ``localize.particles`` (>= 2).
+        learner : {"svm", "gp", "kernel"}, optional
+            ``explore.learner``.
+
+        Raises
+        ------
+        ValueError
+            Naming the field of a bad value (``duration``, ``particles``,
+            ``learner``); a :class:`ScenarioError` for a localization
+            setting of a scenario without ``[localize]``.
+        """
+        explore, localize = {}, {}
+        if explore_duration is not None:
+            explore["duration"] = check_positive("duration", explore_duration)
+        if learner is not None and learner != self.explore.learner:
+            explore["learner"] = str(check_choice("learner", learner, LEARNERS))
+            explore["learner_options"] = self.learner_defaults(explore["learner"])
+        if localize_duration is not None:
+            localize["duration"] = check_positive("duration", localize_duration)
+        if particles is not None:
+            localize["particles"] = check_integer("particles", particles, 2)
+        update = {}
+        if explore:
+            update["explore"] = self.explore.model_copy(update=explore)
+        if localize:
+            update["localize"] = self.require_localize().model_copy(update=localize)
+        return self.model_copy(update=update) if update else self
+
+    def require_localize(self) -> LocalizeConfig:
+        """The ``[localize]`` section.
+
+        Raises
+        ------
+        ScenarioError
+            ``"<source>: localize: the scenario has no [localize] section"``.
+        """
         if self.localize is None:
             raise ScenarioError(f"{self.source}: localize: the scenario has no [localize] "
                                 "section")
@@ -686,8 +761,7 @@ class Scenario(_Table):
 
 
 def _check_start(name: str, x0, lower, upper, env, where: str) -> None:
-    if len(x0) != len(lower):
-        raise ValueError(f"{name}: must have {len(lower)} numbers, got {len(x0)}")
+    check_array(name, x0, (len(lower),))
     if not _inside(x0, lower, upper):
         raise ValueError(f"{name}: must lie in {where} {lower} - {upper}, got {x0}")
     hit = int(env.object_index(np.asarray([x0], dtype=float))[0])

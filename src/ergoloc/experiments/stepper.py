@@ -31,6 +31,8 @@ import numpy as np
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.robots import contact_margin
 from ergoloc.experiments.streams import control_steps
+from ergoloc.names import MAX_FRAMES
+from ergoloc.validation import check_positive
 from ergoloc.world.escape import longest_stall
 from ergoloc.world.robot import Observation
 from ergoloc.world.solid import solid_mask
@@ -50,6 +52,12 @@ def solid_depth(scenario, robot) -> float:
     robot whose body size is unknown.
     """
     return 2.0 * contact_margin(robot) if scenario.sensor.mode == "collision" else 0.0
+
+
+def frame_indices(n: int) -> np.ndarray:
+    """The indices, sorted, of at most :data:`~ergoloc.names.MAX_FRAMES` frames spread
+    evenly over ``n`` (all of them when there are no more)."""
+    return np.unique(np.linspace(0, n - 1, min(MAX_FRAMES, n)).round().astype(int))
 
 
 class StageStepper:
@@ -85,8 +93,7 @@ class StageStepper:
     controller: InformedController
 
     def __init__(self, dt: float, dim: int, duration: float):
-        if not duration > 0:
-            raise ValueError(f"duration: must be > 0, got {duration}")
+        check_positive("duration", duration)
         self.steps = control_steps(duration, dt)
         self.dt = dt
         self.dim = dim

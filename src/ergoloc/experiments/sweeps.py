@@ -27,6 +27,7 @@ from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import sweep_generator
 from ergoloc.models import GridModel
+from ergoloc.validation import check_integer
 from ergoloc.world.environment import draw_contained_pose
 
 #: Most prior draws per accepted transform before giving up.
@@ -53,11 +54,8 @@ def draw_transforms(scenario: Scenario, n: int, rng: np.random.Generator) -> np.
         If :data:`MAX_DRAWS_PER_TRANSFORM` draws from the prior give no
         transform that keeps the objects inside W.
     """
-    loc = scenario.localize
-    if loc is None:
-        raise ValueError(f"{scenario.source}: localize: the scenario has no [localize] section")
-    if int(n) != n or n < 1:
-        raise ValueError(f"n: must be an integer >= 1, got {n}")
+    loc = scenario.require_localize()
+    check_integer("n", n, 1)
     env = scenario.environment()
     out = []
     for _ in range(int(n)):
@@ -78,9 +76,8 @@ def with_theta(scenario: Scenario, theta) -> Scenario:
     return scenario.model_copy(update={"localize": loc})
 
 
-def _one(scenario: Scenario, model: GridModel, theta, seed: int, duration, particles) -> dict:
-    return localize(with_theta(scenario, theta), model, seed=seed, duration=duration,
-                    particles=particles).metrics
+def _one(scenario: Scenario, model: GridModel, theta, seed: int) -> dict:
+    return localize(with_theta(scenario, theta), model, seed=seed).metrics
 
 
 def transform_sweep(scenario: Scenario, model: GridModel, *, n: int = 20, seed: int = 0,
@@ -100,9 +97,10 @@ def transform_sweep(scenario: Scenario, model: GridModel, *, n: int = 20, seed: 
     """
     check_jobs(jobs)
     check_backend(scenario.robot.backend)
+    scenario = scenario.with_overrides(localize_duration=duration, particles=particles)
     thetas = draw_transforms(scenario, n, sweep_generator(seed))
-    tasks = [dict(scenario=scenario, model=model, theta=th, seed=int(seed) + i,
-                  duration=duration, particles=particles) for i, th in enumerate(thetas)]
+    tasks = [dict(scenario=scenario, model=model, theta=th, seed=int(seed) + i)
+             for i, th in enumerate(thetas)]
     runs = run_tasks(_one, tasks, jobs=jobs, progress=progress)
     k = sum(r["success"] for r in runs)
     converged = [r["time_to_converge_s"] for r in runs if r["time_to_converge_s"] is not None]

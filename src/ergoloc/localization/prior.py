@@ -21,6 +21,13 @@ import numpy as np
 from ergoloc.grids import grid_points
 from ergoloc.localization.backends import compiled, use_compiled
 from ergoloc.localization.measurement import model_cell
+from ergoloc.validation import (
+    check_array,
+    check_box,
+    check_interval,
+    check_non_negative,
+    check_weights,
+)
 from ergoloc.world.transform import apply, wrap_angle
 
 _TWO_PI = 2.0 * np.pi
@@ -36,16 +43,7 @@ class BoxPrior:
     """
 
     def __init__(self, lower, upper):
-        lo = np.asarray(lower, dtype=float)
-        hi = np.asarray(upper, dtype=float)
-        if lo.shape != (3,) or hi.shape != (3,):
-            raise ValueError(f"prior_lower: prior bounds must have shape (3,), got {lo.shape} "
-                             f"and {hi.shape}")
-        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-            raise ValueError("prior_lower: prior bounds must be finite")
-        if np.any(lo >= hi):
-            raise ValueError(f"prior_upper: must be > prior_lower on every axis, got "
-                             f"{lo.tolist()} and {hi.tolist()}")
+        lo, hi = check_box(lower, upper, names=("prior_lower", "prior_upper"), dim=3)
         width = hi[2] - lo[2]
         if width > _TWO_PI + 1e-9:
             raise ValueError(f"prior_upper: angle range must be at most 2*pi, got {width}")
@@ -118,8 +116,8 @@ class ContainedPrior(BoxPrior):
         Share of the weight that must land inside, in (0, 1].  The default
         0.8 rejects poses that park a whole object of a few outside W (a third
         of the mass for three similar objects) while tolerating spurious
-        blobs: on MuJoCo collision models the true pose kept 0.84-1.0 of the
-        mass inside, on the kinematic scenarios 1.0.
+        blobs (the true poses measured are in the design notes of the
+        documentation).
     backend : {"auto", "numpy", "numba"}
         Implementation of :meth:`inside_mass` (:mod:`ergoloc.localization.backends`).
     """
@@ -131,20 +129,12 @@ class ContainedPrior(BoxPrior):
                  margin: float = 0.0, min_mass: float = 0.8, backend: str = "auto"):
         super().__init__(lower, upper)
         self._compiled = use_compiled(backend)
-        pts = np.asarray(support, dtype=float)
-        w = np.asarray(weights, dtype=float)
-        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] == 0 or not np.all(
-                np.isfinite(pts)):
-            raise ValueError(f"support: must be a finite (K, 2) array with K >= 1, got "
-                             f"{pts.shape}")
-        if w.shape != (pts.shape[0],) or not np.all(np.isfinite(w)) or np.any(w < 0) or not (
-                w.sum() > 0):
-            raise ValueError(f"weights: must be {pts.shape[0]} non-negative numbers, not all "
-                             "zero")
-        if not (np.isfinite(margin) and margin >= 0):
-            raise ValueError(f"margin: must be >= 0, got {margin}")
-        if not 0.0 < min_mass <= 1.0:
-            raise ValueError(f"min_mass: must be in (0, 1], got {min_mass}")
+        pts = check_array("support", support, (None, 2))
+        if pts.shape[0] == 0:
+            raise ValueError("support: must hold at least one point, got none")
+        w = check_weights("weights", weights, pts.shape[0])
+        check_non_negative("margin", margin)
+        check_interval("min_mass", min_mass, 0.0, 1.0, closed="right")
         self.support = pts
         self.weights = w / w.sum()
         self.min_mass = float(min_mass)

@@ -32,6 +32,8 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
+from ergoloc.validation import check_array
+
 #: The label set of every contact model: 0 = no contact, 1 = contact.
 CLASSES = np.array([0, 1])
 
@@ -85,9 +87,7 @@ def check_points(X, dim: int | None = None) -> np.ndarray:
         raise ValueError(f"X: must have shape (N, v) with v >= 1, got {X.shape}")
     if dim is not None and X.shape[1] != dim:
         raise ValueError(f"X: expected {dim} columns (one per coordinate), got {X.shape[1]}")
-    if not np.all(np.isfinite(X)):
-        raise ValueError("X: must be finite (no NaN or inf)")
-    return X
+    return check_array("X", X)
 
 
 def as_generator(random_state) -> np.random.Generator:
@@ -117,23 +117,6 @@ def background_rate(n_contacts: int, n_samples: int, prior_a: float = 1.0,
                     prior_b: float = 1.0) -> float:
     """Beta posterior mean ``(a + k) / (a + b + n)`` of the overall contact rate."""
     return float((prior_a + n_contacts) / (prior_a + prior_b + n_samples))
-
-
-def check_positive(name: str, value, integer: bool = False, minimum: float = 0.0) -> None:
-    """Raise ``ValueError`` naming ``name`` unless ``value`` is a number > ``minimum``.
-
-    With ``integer=True`` the value must be an int >= ``minimum`` instead.
-    """
-    if integer:
-        ok = (isinstance(value, numbers.Integral) and not isinstance(value, bool)
-              and value >= minimum)
-        if not ok:
-            raise ValueError(f"{name}: must be an int >= {minimum:g}, got {value!r}")
-        return
-    ok = (isinstance(value, numbers.Real) and not isinstance(value, bool)
-          and np.isfinite(value) and value > minimum)
-    if not ok:
-        raise ValueError(f"{name}: must be a finite number > {minimum:g}, got {value!r}")
 
 
 class ContactModel(ClassifierMixin, BaseEstimator):

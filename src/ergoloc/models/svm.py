@@ -40,11 +40,8 @@ noise: its decision value there stays on the free side and Platt's sigmoid
 cannot bring the object back.  By default (``class_weight="balanced"``, as
 scikit-learn defines it) each class's samples are weighted inversely to the
 class's share, so the decision boundary follows the contacts; the sigmoid
-fitted afterwards restores calibrated probabilities.  Measured on generated
-layouts 0-23 (60 s of exploration, the layout's seed as trial seed): mean AUC
-0.946 unweighted against 0.966 balanced, mean Brier score 0.0224 against
-0.0179, and 11 against 19 of the 24 subsequent localizations within 0.05 and
-0.1 rad (``ergoloc benchmark --layouts 24 --seed 0``).
+fitted afterwards restores calibrated probabilities (the measurement is in
+the design notes of the documentation).
 
 Recommended import::
 
@@ -58,9 +55,10 @@ from scipy.special import expit
 from sklearn.model_selection import StratifiedKFold
 from sklearn.svm import SVC
 
-from ergoloc.models.base import ContactModel, as_generator, check_positive
+from ergoloc.models.base import ContactModel, as_generator
 from ergoloc.models.platt import fit_sigmoid
 from ergoloc.models.sampling import compress_samples
+from ergoloc.validation import check_choice, check_integer, check_positive
 
 #: Upper bound on the entries of one block of the kernel matrix at prediction.
 _BLOCK_ENTRIES = 2**21
@@ -144,13 +142,11 @@ class SVMContactModel(ContactModel):
         """
         check_positive("sigma2", self.sigma2)
         check_positive("C", self.C)
-        check_positive("cv", self.cv, integer=True, minimum=2)
-        check_positive("max_samples", self.max_samples, integer=True, minimum=2)
+        check_integer("cv", self.cv, 2)
+        check_integer("max_samples", self.max_samples, 2)
         if self.resolution is not None:
             check_positive("resolution", self.resolution)
-        if self.class_weight not in ("balanced", None):
-            raise ValueError(f"class_weight: must be 'balanced' or None, got "
-                             f"{self.class_weight!r}")
+        check_choice("class_weight", self.class_weight, ("balanced", None))
         rng = as_generator(self.random_state)
         X, y = self._start_fit(X, y)
         self.gamma_ = sigma2_to_gamma(self.sigma2)

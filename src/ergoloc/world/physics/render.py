@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ergoloc.validation import check_integer, check_positive
 from ergoloc.world.physics.scene import CAMERA, camera_height
 
 BACKENDS = ("egl", "osmesa")
@@ -107,6 +108,34 @@ def _render_frames(job_path: str) -> None:
     )
 
 
+def _render_with(backend: str, job: str, out: Path, package_root: str,
+                 timeout: float) -> str | None:
+    """Render the frames of ``job`` to ``out`` in a subprocess with one OpenGL backend;
+    ``None`` on success, else the reason it failed (the last line of its error output)."""
+    env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
+    env["PYTHONPATH"] = os.pathsep.join(
+        p for p in (package_root, os.environ.get("PYTHONPATH", "")) if p
+    )
+    code = (
+        "import sys; from ergoloc.world.physics.render import _render_frames; "
+        "_render_frames(sys.argv[1])"
+    )
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-c", code, job],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
+    except subprocess.TimeoutExpired:
+        return "timed out"
+    if proc.returncode == 0 and out.exists():
+        return None
+    lines = (proc.stderr or "").strip().splitlines()
+    return lines[-1] if lines else "failed"
+
+
 def render_animation(
     scene,
     qpos,
@@ -154,10 +183,8 @@ def render_animation(
     y = np.zeros(len(q), dtype=int) if readings is None else np.asarray(readings, dtype=int)
     if y.shape != (len(q),):
         raise ValueError(f"readings: must have shape ({len(q)},), got {y.shape}")
-    if not fps > 0:
-        raise ValueError(f"fps: must be > 0, got {fps}")
-    if int(stride) < 1:
-        raise ValueError(f"stride: must be >= 1, got {stride}")
+    check_positive("fps", fps)
+    check_integer("stride", stride, 1)
     w, h = (int(v) for v in size)
     if w < 16 or h < 16:
         raise ValueError(f"size: must be at least 16 x 16 pixels, got {size}")
@@ -180,29 +207,10 @@ def render_animation(
             out=np.array(str(out)),
         )
         for backend in backends:
-            env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
-            env["PYTHONPATH"] = os.pathsep.join(
-                p for p in (package_root, os.environ.get("PYTHONPATH", "")) if p
-            )
-            code = (
-                "import sys; from ergoloc.world.physics.render import _render_frames; "
-                "_render_frames(sys.argv[1])"
-            )
-            try:
-                proc = subprocess.run(
-                    [sys.executable, "-c", code, job],
-                    env=env,
-                    capture_output=True,
-                    text=True,
-                    timeout=timeout,
-                )
-            except subprocess.TimeoutExpired:
-                errors.append(f"{backend}: timed out")
-                continue
-            if proc.returncode == 0 and out.exists():
+            error = _render_with(backend, job, out, package_root, timeout)
+            if error is None:
                 return out
-            lines = (proc.stderr or "").strip().splitlines()
-            errors.append(f"{backend}: {lines[-1] if lines else 'failed'}")
+            errors.append(f"{backend}: {error}")
     warnings.warn(
         "render_animation: no headless OpenGL backend works, animation skipped ("
         + "; ".join(errors)

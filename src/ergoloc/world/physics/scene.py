@@ -42,6 +42,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ergoloc.validation import (
+    check_array,
+    check_box,
+    check_integer,
+    check_non_negative,
+    check_positive,
+)
 from ergoloc.world.physics.polygons import (
     circle_params,
     convex_decomposition,
@@ -85,11 +92,8 @@ class SpheroBody:
 
     def __post_init__(self):
         for name in ("radius", "mass", "floor_friction", "bump_timeconst", "bump_dampratio"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"body.{name}: must be > 0, got {value}")
-        if not (math.isfinite(self.obstacle_friction) and self.obstacle_friction >= 0):
-            raise ValueError(f"body.obstacle_friction: must be >= 0, got {self.obstacle_friction}")
+            check_positive(f"body.{name}", getattr(self, name))
+        check_non_negative("body.obstacle_friction", self.obstacle_friction)
 
 
 @dataclass(frozen=True)
@@ -303,10 +307,7 @@ def build_scene(
     Scene
     """
     body = body or SpheroBody()
-    lo = np.asarray(lower, dtype=float)
-    hi = np.asarray(upper, dtype=float)
-    if lo.shape != (2,) or hi.shape != (2,) or not np.all(hi > lo):
-        raise ValueError(f"lower, upper: must be 2-vectors with lower < upper, got {lo}, {hi}")
+    lo, hi = check_box(lower, upper, names="lower, upper", dim=2)
     for name, value in (
         ("dt_physics", dt_physics),
         ("length_scale", length_scale),
@@ -314,13 +315,9 @@ def build_scene(
         ("wall_height", wall_height),
         ("wall_thickness", wall_thickness),
     ):
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{name}: must be > 0, got {value}")
-    if int(n_outline) < 3:
-        raise ValueError(f"n_outline: must be >= 3, got {n_outline}")
-    start = np.asarray(x0, dtype=float)
-    if start.shape != (2,) or not np.all(np.isfinite(start)):
-        raise ValueError(f"x0: must be a finite position of shape (2,), got {start}")
+        check_positive(name, value)
+    check_integer("n_outline", n_outline, 3)
+    start = check_array("x0", x0, (2,))
     radius = body.radius / length_scale
     margin = np.min(np.r_[start - lo, hi - start])
     if margin < radius:
@@ -338,41 +335,58 @@ def build_scene(
         f'solref="{body.bump_timeconst:.6g} {body.bump_dampratio:.6g}" solmix="1000" '
         'material="object"'
     )
+    assets, geoms, geom_object = _object_geoms(pieces, s, object_height, obstacle)
+    if walls:
+        wall_attrs = obstacle.replace('material="object"', 'material="wall"')
+        for k, geom in enumerate(_wall_geoms(lo * s, hi * s, wall_thickness, wall_height,
+                                              wall_attrs)):
+            geoms.append(geom)
+            geom_object[f"wall{k}"] = -2
+    xml = _scene_xml(lo, hi, s, start, body, dt_physics, render_size, assets, geoms)
+    return Scene(xml, polygons, geom_object, lo, hi, s, body)
+
+
+def _object_geoms(pieces, scale: float, height: float,
+                  attrs: str) -> tuple[list[str], list[str], dict[str, int]]:
+    """Assets, geoms and the geom-to-object map of the objects' convex pieces."""
     assets, geoms, geom_object = [], [], {}
     for i, obj_pieces in enumerate(pieces):
         for j, piece in enumerate(obj_pieces):
             name = f"object{i}_{j}"
-            asset, geom = _piece_xml(piece, name, s, object_height, obstacle)
+            asset, geom = _piece_xml(piece, name, scale, height, attrs)
             assets.append(asset)
             geoms.append(geom)
             geom_object[name] = i
-    if walls:
-        wall_attrs = obstacle.replace('material="object"', 'material="wall"')
-        t = wall_thickness
-        blo, bhi = lo * s, hi * s
-        cx, cy = 0.5 * (blo + bhi)
-        hx, hy = 0.5 * (bhi - blo)
-        zw = 0.5 * wall_height
-        boxes = [
-            ([blo[0] - 0.5 * t, cy, zw], [0.5 * t, hy + t, zw]),
-            ([bhi[0] + 0.5 * t, cy, zw], [0.5 * t, hy + t, zw]),
-            ([cx, blo[1] - 0.5 * t, zw], [hx + t, 0.5 * t, zw]),
-            ([cx, bhi[1] + 0.5 * t, zw], [hx + t, 0.5 * t, zw]),
-        ]
-        for k, (pos, size) in enumerate(boxes):
-            name = f"wall{k}"
-            geoms.append(
-                f'<geom name="{name}" type="box" pos="{_fmt(pos)}" size="{_fmt(size)}" '
-                f"{wall_attrs}/>"
-            )
-            geom_object[name] = -2
+    return assets, geoms, geom_object
+
+
+def _wall_geoms(blo, bhi, thickness: float, height: float, attrs: str) -> list[str]:
+    """The four wall boxes ``wall0`` to ``wall3`` around the box ``[blo, bhi]`` (metres)."""
+    t = thickness
+    cx, cy = 0.5 * (blo + bhi)
+    hx, hy = 0.5 * (bhi - blo)
+    zw = 0.5 * height
+    boxes = [
+        ([blo[0] - 0.5 * t, cy, zw], [0.5 * t, hy + t, zw]),
+        ([bhi[0] + 0.5 * t, cy, zw], [0.5 * t, hy + t, zw]),
+        ([cx, blo[1] - 0.5 * t, zw], [hx + t, 0.5 * t, zw]),
+        ([cx, bhi[1] + 0.5 * t, zw], [hx + t, 0.5 * t, zw]),
+    ]
+    return [f'<geom name="wall{k}" type="box" pos="{_fmt(pos)}" size="{_fmt(size)}" '
+            f"{attrs}/>" for k, (pos, size) in enumerate(boxes)]
+
+
+def _scene_xml(lo, hi, s: float, start, body: SpheroBody, dt_physics: float, render_size,
+               assets: list[str], geoms: list[str]) -> str:
+    """The MJCF document: floor, camera, light, the given geoms (metres) and the robot at
+    ``start``, with the domain ``[lo, hi]`` and ``start`` in domain units of ``s`` metres."""
     centre = 0.5 * (lo + hi) * s
     half = 0.5 * (hi - lo) * s
     floor_size = _fmt([half[0] + 1.0, half[1] + 1.0, 0.05])
     r = body.radius
     w, h = (int(v) for v in render_size)
     cam_h = camera_height(half, w / h)
-    xml = f"""<mujoco model="sphero_arena">
+    return f"""<mujoco model="sphero_arena">
   <compiler angle="radian"/>
   <option timestep="{dt_physics:.9g}" integrator="implicitfast"/>
   <visual>
@@ -406,4 +420,3 @@ def build_scene(
   <sensor><accelerometer name="{IMU_SENSOR}" site="{IMU_SITE}"/></sensor>
 </mujoco>
 """
-    return Scene(xml, polygons, geom_object, lo, hi, s, body)
