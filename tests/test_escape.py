@@ -98,10 +98,10 @@ def test_escapes_repeat_bit_for_bit():
 
 
 @pytest.mark.parametrize("field, value", [("window", 0.0), ("radius", -1.0),
-                                          ("min_effort", 1.5), ("backoff", float("nan")),
+                                          ("min_effort", 1.5), ("backoff", float("nan")), ("gains", (1.0, -1.0)),
                                           ("blocked_time", 0.0)])
 def test_settings_refuse_bad_values_naming_the_field(field, value):
-    with pytest.raises(ValueError, match=rf"^escape\.{field}: must"):
+    with pytest.raises(ValueError, match=rf"^escape\.{field}: (every entry )?must"):
         EscapeSettings(**{field: value})
 
 
@@ -113,3 +113,18 @@ def test_longest_stall_counts_gaps_until_the_robot_is_far():
     # The last sample stays until the end of the run.
     assert longest_stall(t, p, 0.03, t_end=20.0) == pytest.approx(12.0)
     assert longest_stall(np.zeros(0), np.zeros((0, 2)), 0.03) == 0.0
+
+
+def test_solid_mask_marks_the_side_the_robot_came_against():
+    from ergoloc.world.solid import solid_mask
+
+    # Free readings moving +x, then a contact at x = 0.5: solid lies at x > 0.5 only.
+    positions = np.array([[0.3, 0.5], [0.4, 0.5], [0.5, 0.5]])
+    points = np.array([[0.56, 0.5], [0.52, 0.5], [0.44, 0.5], [0.56, 0.6]])
+    mask = solid_mask(points, positions, [0, 0, 1], depth=0.07, gap=0.02)
+    np.testing.assert_array_equal(mask, [True, False, False, False])
+    # Without a contact, or with a contact reached by no free step, nothing is solid.
+    assert not solid_mask(points, positions, [0, 0, 0], 0.07, 0.02).any()
+    assert not solid_mask(points, positions[[2, 2]], [0, 1], 0.07, 0.02).any()
+    with pytest.raises(ValueError, match="^depth: must be > 0"):
+        solid_mask(points, positions, [0, 0, 1], depth=0.0, gap=0.02)

@@ -52,6 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ergoloc.validation import check_interval, check_positive, check_positive_array
 from ergoloc.world.robot import Observation
 
 TURNS = tuple(np.radians([90, -90, 45, -45, 135, -135, 180]))
@@ -64,13 +65,6 @@ def _turned(direction: np.ndarray, angle: float) -> np.ndarray:
         return np.zeros_like(direction)
     c, s = math.cos(angle), math.sin(angle)
     return np.array([c * direction[0] - s * direction[1], s * direction[0] + c * direction[1]])
-
-
-def _positive(name: str, value: float) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"escape.{name}: must be a finite number > 0, got {value}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -113,13 +107,9 @@ class EscapeSettings:
 
     def __post_init__(self):
         for name in ("window", "radius", "backoff", "slide", "leg_timeout", "blocked_time"):
-            _positive(name, getattr(self, name))
-        if not 0 < self.min_effort <= 1:
-            raise ValueError(f"escape.min_effort: must be in (0, 1], got {self.min_effort}")
-        if len(self.gains) != 2:
-            raise ValueError(f"escape.gains: must be two numbers (k_p, k_d), got {self.gains}")
-        for gain in self.gains:
-            _positive("gains", gain)
+            check_positive(f"escape.{name}", getattr(self, name))
+        check_interval("escape.min_effort", self.min_effort, 0.0, 1.0, closed="right")
+        check_positive_array("escape.gains", self.gains, (2,))
 
 
 class EscapingRobot:
@@ -142,7 +132,7 @@ class EscapingRobot:
 
     def __init__(self, robot, u_max: float, settings: EscapeSettings | None = None):
         self.robot = robot
-        self.u_max = _positive("u_max", u_max)
+        self.u_max = check_positive("u_max", u_max)
         self.settings = settings or EscapeSettings()
         self.escapes = 0
         self._history: list[tuple[float, np.ndarray, np.ndarray]] = []

@@ -23,6 +23,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ergoloc.validation import check_non_negative, check_positive
+
 MIN_APPROACH = 0.25
 """A contact counts only if the robot came from a free reading at least this fraction of
 ``depth`` away: shorter steps (jitter at one spot) give no reliable direction."""
@@ -55,10 +57,8 @@ def solid_mask(points, sample_positions, readings, depth: float, gap: float) -> 
     pts = np.asarray(points, dtype=float)
     pos = np.asarray(sample_positions, dtype=float).reshape(-1, pts.shape[1])
     y = np.asarray(readings).reshape(-1)
-    if not (np.isfinite(depth) and depth > 0):
-        raise ValueError(f"depth: must be > 0, got {depth}")
-    if not (np.isfinite(gap) and gap >= 0):
-        raise ValueError(f"gap: must be >= 0, got {gap}")
+    depth = check_positive("depth", depth)
+    gap = check_non_negative("gap", gap)
     hits = np.flatnonzero((y[1:] == 1) & (y[:-1] == 0)) + 1
     step = pos[hits] - pos[hits - 1]
     length = np.linalg.norm(step, axis=1)
