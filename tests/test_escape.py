@@ -98,8 +98,8 @@ def test_escapes_repeat_bit_for_bit():
 
 
 @pytest.mark.parametrize("field, value", [("window", 0.0), ("radius", -1.0),
-                                          ("min_effort", 1.5), ("backoff", float("nan")), ("gains", (1.0, -1.0)),
-                                          ("blocked_time", 0.0)])
+                                          ("min_effort", 1.5), ("backoff", float("nan")),
+                                          ("gains", (1.0, -1.0)), ("blocked_time", 0.0)])
 def test_settings_refuse_bad_values_naming_the_field(field, value):
     with pytest.raises(ValueError, match=rf"^escape\.{field}: (every entry )?must"):
         EscapeSettings(**{field: value})
