@@ -28,7 +28,10 @@ Observations (a ``Dict``):
   has none: the stages use the samples of the steps.
 
 ``info`` always has ``t`` (s), ``samples`` and ``contacts`` (totals of the
-episode).
+episode), plus what the robot reported in its own side channel
+(:attr:`~ergoloc.world.robot.Observation.info`; with collision sensing
+``escapes`` and ``escaping``: while the robot escapes a stall, the agent's
+actions are not applied).
 
 Recommended import::
 
@@ -201,5 +204,5 @@ class StageEnv(gym.Env):
                 **self._stage_observation()}
 
     def _info(self) -> dict:
-        return {"t": float(self._stepper.obs.t), "samples": self._samples,
-                "contacts": self._contacts, **self._stage_info()}
+        return {**self._stepper.obs.info, "t": float(self._stepper.obs.t),
+                "samples": self._samples, "contacts": self._contacts, **self._stage_info()}
