@@ -105,7 +105,7 @@ class FailingRobot:
 def test_a_robot_error_exits_3_and_leaves_no_run_directory(tmp_path, monkeypatch):
     real = explore_stepper_module.make_robot
     monkeypatch.setattr(explore_stepper_module, "make_robot",
-                        lambda *args: FailingRobot(real(*args), steps=5))
+                        lambda *args, **kw: FailingRobot(real(*args, **kw), steps=5))
     result = invoke("explore", "--scenario", "paper-2d", "--out", "run", "--duration", "2")
     assert result.exit_code == 3
     assert error_lines(result) == ["sphero: lost the connection; stopped"]

@@ -11,7 +11,8 @@ from ergoloc.cli import app
 from ergoloc.experiments.bundled import bundled_scenarios, resolve_scenario
 from ergoloc.localization.filter_settings import FilterSettings
 
-SECTIONS = ("name", "description", "domain", "objects", "robot", "sensor", "explore", "localize")
+SECTIONS = ("name", "description", "domain", "objects", "robot", "sensor", "explore", "localize",
+            "faults")
 
 
 @pytest.fixture(scope="module")

@@ -89,7 +89,7 @@ def rig():
     world = FakeWorld(clock, ros)
     robot = RosRobot(
         ros=ros, topic_cls=FakeTopic, clock=clock, length_scale=0.5, origin=(0.1, 0.0),
-        safety={"pose_timeout": 0.3, "connect_timeout": 1.0},
+        safety={"pose_timeout": 0.3, "connect_timeout": 1.0, "resume_timeout": 0.5},
     )
     return robot, ros, world, clock
 

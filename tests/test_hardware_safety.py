@@ -61,6 +61,8 @@ class FakeTransport:
         self.fail_commands = False
         self.fail_stop = False
         self.block_command = 0.0
+        self.hang = None
+        self.received = []
         clock.hooks.append(self._tick)
 
     def _tick(self, t, dt):
@@ -83,14 +85,18 @@ class FakeTransport:
         if self.fail_commands:
             raise ConnectionError("radio gone")
         self.commands.append((self.clock.t, np.asarray(v, float).copy()))
+        self.received.append("velocity")
         if self.block_command:
             self.clock.advance(self.block_command)
+        if self.hang is not None:
+            self.hang()
         self.v = np.asarray(v, float).copy()
 
     def stop(self):
         if self.fail_stop:
             raise ConnectionError("radio gone")
         self.stops += 1
+        self.received.append("stop")
         self.v = np.zeros(2)
 
     def pose(self):
@@ -160,7 +166,7 @@ def test_events_before_reset_are_discarded():
 
 
 def test_stale_pose_stops_and_keeps_data():
-    robot, transport, clock = make(safety={"pose_timeout": 0.2})
+    robot, transport, clock = make(safety={"pose_timeout": 0.2, "resume_timeout": 0.3})
     robot.reset()
     robot.step(np.array([1.0, 0.0]), 0.25)
     transport.poses_until = clock.t + 0.05

@@ -145,7 +145,7 @@ def test_collision_events_reach_the_samples():
 
 
 def test_stale_locator_stops_the_robot():
-    robot, api, clock = make(safety={"pose_timeout": 0.4})
+    robot, api, clock = make(safety={"pose_timeout": 0.4, "resume_timeout": 0.5})
     robot.reset()
     robot.step(np.array([1.0, 0.0]), 0.5)
     api.stream_until = clock.t
@@ -180,7 +180,7 @@ def test_external_pose_source_replaces_the_locator():
         clock=clock,
         collision_event=COLLISION,
         pose_source=lambda: (feed["seq"], feed["p"]),
-        safety={"pose_timeout": 0.3},
+        safety={"pose_timeout": 0.3, "resume_timeout": 0.1},
     )
     obs = robot.reset()
     np.testing.assert_allclose(obs.position, [0.7, 0.1])

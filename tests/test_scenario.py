@@ -302,7 +302,7 @@ def _with_tables(tables: dict) -> dict:
                                                  "collision": {"x_thresh": 5.0}}}},
      ["robot.options.wall: unknown option of the mujoco backend; allowed: body, collision, "
       "command_mode, drive, dt_physics, length_scale, n_outline, object_height, "
-      "reading_position, tracker, walls",
+      "pose_timeout, reading_position, tracker, walls",
       "robot.options.collision.x_thresh: unknown setting; allowed: dead_time, imu_rate_hz, "
       "noise_sd, spike_rate, spike_sd, x_speed, x_threshold, y_speed, y_threshold"]),
     ({"robot": {"backend": "mujoco", "options": {"tracker": 3}}},

@@ -230,6 +230,10 @@ ScenarioOption = Annotated[str, typer.Option(
 SeedOption = Annotated[int, typer.Option(help="Trial seed (sensor noise, learner, "
                                               "filter, controller randomness).")]
 ControllerOption = Annotated[Controller, typer.Option(help="Controller.")]
+DryRunOption = Annotated[bool, typer.Option(
+    "--dry-run", help="Hardware backends (sphero, ros): run the whole hardware loop against "
+                      "simulated stand-ins of the robot on a simulated clock; no robot, no "
+                      "extra needed.")]
 StageOption = Annotated[Stage, typer.Option(help="Stages to run.")]
 
 
@@ -293,8 +297,13 @@ def explore_command(
     learner: Annotated[Learner | None, typer.Option(
         help="Learner (default: the scenario's explore.learner).")] = None,
     controller: ControllerOption = Controller.ergodic,
+    dry_run: DryRunOption = False,
 ) -> None:
-    """Stage 1: explore and learn the contact likelihood p(y=1|s) (paper Algorithm 2)."""
+    """Stage 1: explore and learn the contact likelihood p(y=1|s) (paper Algorithm 2).
+
+    A hardware backend runs in real time on the robot; the scores are then against
+    the layout written in the scenario.
+    """
     from ergoloc.experiments.explore import explore, write_explore
     from ergoloc.experiments.rundir import check_target
 
@@ -302,7 +311,7 @@ def explore_command(
     sc = _load(scenario)
     with progress_bar("explore") as progress:
         result = explore(sc, seed=seed, duration=duration, learner=learner,
-                         controller=controller, progress=progress)
+                         controller=controller, progress=progress, dry_run=dry_run)
     write_explore(result, out, overwrite=overwrite)
     m = result.metrics
     auc = "n/a" if m["auc"] is None else f"{m['auc']:.3f}"
@@ -336,8 +345,13 @@ def localize_command(
     particles: Annotated[int | None, typer.Option(
         help="Particles (default: the scenario's localize.particles).")] = None,
     controller: ControllerOption = Controller.ergodic,
+    dry_run: DryRunOption = False,
 ) -> None:
-    """Stage 2: localize the moved environment with the model (paper Algorithm 3)."""
+    """Stage 2: localize the moved environment with the model (paper Algorithm 3).
+
+    A hardware backend runs in real time on the robot; the errors are then against
+    the pose localize.theta written in the scenario.
+    """
     from ergoloc.experiments.localize import localize, write_localize
     from ergoloc.experiments.predict import load_model
     from ergoloc.experiments.rundir import check_target
@@ -347,7 +361,7 @@ def localize_command(
     frozen = load_model(model)
     with progress_bar("localize") as progress:
         result = localize(sc, frozen, seed=seed, duration=duration, particles=particles,
-                          controller=controller, progress=progress)
+                          controller=controller, progress=progress, dry_run=dry_run)
     write_localize(result, out, overwrite=overwrite)
     m = result.metrics
     est = ", ".join(f"{v:.3f}" for v in m["theta_est"])

@@ -109,19 +109,20 @@ class ExploreResult:
 
 def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
             learner: str | None = None, controller: str = "ergodic",
-            progress: Callable[[int, int], None] | None = None) -> ExploreResult:
+            progress: Callable[[int, int], None] | None = None,
+            dry_run: bool = False) -> ExploreResult:
     """Run stage 1 (Algorithm 2) on a scenario.
 
     Parameters
     ----------
-    scenario, seed, duration, learner, controller
+    scenario, seed, duration, learner, controller, dry_run
         As in :class:`~ergoloc.experiments.explore_stepper.ExploreStepper`,
         which runs the loop.
     progress : callable, optional
         Called as ``progress(step, steps)`` after each control step.
     """
     stepper = ExploreStepper(scenario, seed=seed, duration=duration, learner=learner,
-                             controller=controller)
+                             controller=controller, dry_run=dry_run)
     wall_start = time.perf_counter()
     try:
         stepper.run(progress)

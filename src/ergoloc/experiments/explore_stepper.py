@@ -26,6 +26,7 @@ from ergoloc.experiments.stepper import StageStepper
 from ergoloc.experiments.streams import integer_seed, trial_streams
 from ergoloc.grids import grid_points
 from ergoloc.models import LEARNERS, GridModel, make_model
+from ergoloc.names import HARDWARE_BACKENDS
 from ergoloc.world.robot import Observation
 
 
@@ -73,6 +74,9 @@ class ExploreStepper(StageStepper):
     learner : {"svm", "gp", "kernel"}, optional
         Default ``explore.learner``.
     controller : {"ergodic", "eer", "random", "lawnmower"}
+    dry_run : bool
+        Run a hardware backend against its stand-ins
+        (:func:`~ergoloc.experiments.robots.make_robot`).
 
     Attributes
     ----------
@@ -86,7 +90,7 @@ class ExploreStepper(StageStepper):
     """
 
     def __init__(self, scenario: Scenario, *, seed: int = 0, duration: float | None = None,
-                 learner: str | None = None, controller: str = "ergodic"):
+                 learner: str | None = None, controller: str = "ergodic", dry_run: bool = False):
         cfg = scenario.explore
         super().__init__(scenario.robot.dt, scenario.dim,
                          cfg.duration if duration is None else float(duration))
@@ -103,7 +107,9 @@ class ExploreStepper(StageStepper):
                                     **_learner_params(scenario, learner))
         self.controller = InformedController(controller, scenario.dynamics(), lower, upper,
                                              self.dt, streams["controller"])
-        self.robot = make_robot(scenario, "explore", streams["sensor"], streams["robot"])
+        self.robot = make_robot(scenario, "explore", streams["sensor"], streams["robot"],
+                                streams["faults"], dry_run=dry_run)
+        self.hardware = scenario.robot.backend in HARDWARE_BACKENDS
         self.frames: list = []
         self._online = hasattr(self.estimator, "partial_fit")
         self._fitted = False

@@ -94,19 +94,20 @@ class LocalizeResult:
 def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
              duration: float | None = None, particles: int | None = None,
              controller: str = "ergodic",
-             progress: Callable[[int, int], None] | None = None) -> LocalizeResult:
+             progress: Callable[[int, int], None] | None = None,
+             dry_run: bool = False) -> LocalizeResult:
     """Run stage 2 (Algorithm 3) on a scenario with a frozen model.
 
     Parameters
     ----------
-    scenario, model, seed, duration, particles, controller
+    scenario, model, seed, duration, particles, controller, dry_run
         As in :class:`~ergoloc.experiments.localize_stepper.LocalizeStepper`,
         which runs the loop.
     progress : callable, optional
         ``progress(step, steps)`` after each control step.
     """
     stepper = LocalizeStepper(scenario, model, seed=seed, duration=duration,
-                              particles=particles, controller=controller)
+                              particles=particles, controller=controller, dry_run=dry_run)
     wall_start = time.perf_counter()
     try:
         stepper.run(progress)

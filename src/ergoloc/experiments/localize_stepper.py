@@ -28,6 +28,7 @@ from ergoloc.experiments.streams import trial_streams
 from ergoloc.localization import ContactLikelihood, ParticleFilter, expected_information_grid
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.models import GridModel
+from ergoloc.names import HARDWARE_BACKENDS
 from ergoloc.world.robot import Observation
 
 #: Particles drawn as transparent objects in figures, per frame.
@@ -59,6 +60,9 @@ class LocalizeStepper(StageStepper):
     particles : int, optional
         Default ``localize.particles``.
     controller : {"ergodic", "eer", "random", "lawnmower"}
+    dry_run : bool
+        Run a hardware backend against its stand-ins
+        (:func:`~ergoloc.experiments.robots.make_robot`).
 
     Attributes
     ----------
@@ -80,7 +84,7 @@ class LocalizeStepper(StageStepper):
 
     def __init__(self, scenario: Scenario, model: GridModel, *, seed: int = 0,
                  duration: float | None = None, particles: int | None = None,
-                 controller: str = "ergodic"):
+                 controller: str = "ergodic", dry_run: bool = False):
         loc = scenario.localize
         if loc is None:
             raise ValueError(f"{scenario.source}: localize: the scenario has no [localize] "
@@ -105,7 +109,9 @@ class LocalizeStepper(StageStepper):
                                  settings=loc.filter_settings())
         self.controller = InformedController(controller, scenario.dynamics(), self._lower,
                                              self._upper, self.dt, streams["controller"])
-        self.robot = make_robot(scenario, "localize", streams["sensor"], streams["robot"])
+        self.robot = make_robot(scenario, "localize", streams["sensor"], streams["robot"],
+                                streams["faults"], dry_run=dry_run)
+        self.hardware = scenario.robot.backend in HARDWARE_BACKENDS
         self._draw_rng = np.random.default_rng(streams["eid"].integers(2**63))
         self._frame_steps = set(np.linspace(0, self.steps - 1, min(MAX_FRAMES, self.steps))
                                 .round().astype(int))

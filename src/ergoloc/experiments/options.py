@@ -29,9 +29,9 @@ from ergoloc.models import learner_parameters
 
 #: Robot constructor parameters a run fills in from the scenario, by backend.
 SUPPLIED_TO_ROBOT = {
-    "mujoco": ("objects", "lower", "upper", "x0", "rate_hz", "u_max", "rng"),
-    "sphero": ("x0", "rate_hz", "u_max"),
-    "ros": ("rate_hz", "u_max"),
+    "mujoco": ("objects", "lower", "upper", "x0", "rate_hz", "u_max", "rng", "tracker_outages"),
+    "sphero": ("x0", "rate_hz", "u_max", "geofence"),
+    "ros": ("rate_hz", "u_max", "geofence"),
 }
 #: Learner parameters a run fills in (the domain box, the seed of the trial).
 SUPPLIED_TO_LEARNER = ("random_state",)

@@ -8,9 +8,19 @@
 - ``mujoco``: :class:`~ergoloc.world.physics.mujoco_robot.MujocoRobot`, a
   rolling sphere with IMU collision detection and an overhead tracker
   (optional extra ``physics``, checked by :func:`check_backend` before a
-  run starts); ``[robot.options]`` is passed to it.
+  run starts); ``[robot.options]`` is passed to it, ``[faults]
+  tracker_outages`` too;
+- ``sphero`` and ``ros``: the hardware robots
+  :class:`~ergoloc.world.hardware.sphero.SpheroRobot` and
+  :class:`~ergoloc.world.hardware.ros.RosRobot` (extras ``sphero`` and
+  ``ros``), paced in real time, with the stage's box as their geofence;
+  with ``dry_run`` they talk to the stand-ins of
+  :mod:`ergoloc.world.hardware.fakes` on a simulated clock instead, and
+  need neither extra.
 
-With ``[sensor] min_travel > 0`` either is wrapped in
+With ``[faults] dropout > 0`` a simulated robot is wrapped in
+:class:`~ergoloc.world.faults.DropoutRobot`, which loses samples.  With
+``[sensor] min_travel > 0`` any robot is wrapped in
 :class:`~ergoloc.world.travel_gate.TravelGatedRobot`, which passes on free
 readings per distance travelled instead of per unit of time.
 
@@ -30,21 +40,41 @@ import importlib
 import numpy as np
 
 from ergoloc.experiments.scenario import Scenario
+from ergoloc.names import HARDWARE_BACKENDS
+from ergoloc.world.faults import DropoutRobot
 from ergoloc.world.travel_gate import TravelGatedRobot
 
-#: The optional extra and the module a simulated backend needs.
-BACKEND_EXTRAS = {"mujoco": ("physics", "mujoco")}
+#: The optional extra and the module a backend needs.
+BACKEND_EXTRAS = {"mujoco": ("physics", "mujoco"), "sphero": ("sphero", "spherov2"),
+                  "ros": ("ros", "roslibpy")}
 
 
-def check_backend(backend: str) -> None:
+def check_dry_run(scenario: Scenario, dry_run: bool) -> None:
+    """Refuse a dry run of a simulated backend (it has no hardware to stand in for).
+
+    Raises
+    ------
+    ValueError
+        ``dry_run: ...``.
+    """
+    backend = scenario.robot.backend
+    if dry_run and backend not in HARDWARE_BACKENDS:
+        raise ValueError(f"dry_run: only for the hardware backends "
+                         f"({', '.join(HARDWARE_BACKENDS)}); {scenario.source} has "
+                         f"robot.backend = {backend!r}, which is simulated already")
+
+
+def check_backend(backend: str, dry_run: bool = False) -> None:
     """Fail early, before any work, when a backend's optional package is missing.
+
+    A dry run of a hardware backend needs no extra.
 
     Raises
     ------
     ValueError
         ``robot.backend: ...`` naming the extra to install.
     """
-    if backend not in BACKEND_EXTRAS:
+    if backend not in BACKEND_EXTRAS or (dry_run and backend in HARDWARE_BACKENDS):
         return
     extra, module = BACKEND_EXTRAS[backend]
     try:
@@ -68,7 +98,8 @@ def _stage_world(scenario: Scenario, stage: str):
 
 
 def make_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generator,
-               robot_rng: np.random.Generator):
+               robot_rng: np.random.Generator, faults_rng: np.random.Generator | None = None,
+               dry_run: bool = False):
     """Build the robot of a stage.
 
     Parameters
@@ -79,28 +110,48 @@ def make_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generator,
         Sensor-noise stream of the kinematic robot.
     robot_rng : numpy.random.Generator
         Noise stream of the physics backend (tracker, IMU).
+    faults_rng : numpy.random.Generator, optional
+        Stream of the injected faults; needed when ``[faults] dropout > 0``.
+    dry_run : bool
+        A hardware backend against the stand-ins (see the module docstring).
     """
-    check_backend(scenario.robot.backend)
-    robot = _backend_robot(scenario, stage, sensor_rng, robot_rng)
+    check_dry_run(scenario, dry_run)
+    check_backend(scenario.robot.backend, dry_run)
+    robot = _backend_robot(scenario, stage, sensor_rng, robot_rng, dry_run)
+    dropout = scenario.faults.dropout
+    if dropout > 0:
+        if faults_rng is None:
+            raise ValueError("faults_rng: required when faults.dropout > 0")
+        robot = DropoutRobot(robot, dropout, faults_rng)
     min_travel = scenario.sensor.min_travel
     return TravelGatedRobot(robot, min_travel) if min_travel > 0 else robot
 
 
 def _backend_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generator,
-                   robot_rng: np.random.Generator):
+                   robot_rng: np.random.Generator, dry_run: bool):
     backend = scenario.robot.backend
     if backend == "kinematic":
         return scenario.kinematic_robot(stage, rng=sensor_rng)
+    environment, lower, upper, x0 = _stage_world(scenario, stage)
+    options = dict(scenario.robot.options)
+    common = {"rate_hz": scenario.sensor.rate_hz, "u_max": scenario.robot.u_max}
     if backend == "mujoco":
         from ergoloc.world.physics.mujoco_robot import MujocoRobot
 
-        environment, lower, upper, x0 = _stage_world(scenario, stage)
-        options = dict(scenario.robot.options)
-        return MujocoRobot(environment.outlines(), lower, upper, x0,
-                           rate_hz=scenario.sensor.rate_hz, u_max=scenario.robot.u_max,
-                           rng=robot_rng, **options)
-    raise ValueError(f"{scenario.source}: robot.backend: {backend!r} is a hardware backend; "
-                     "run it with the hardware loop, not the simulator")
+        return MujocoRobot(environment.outlines(), lower, upper, x0, rng=robot_rng,
+                           tracker_outages=scenario.faults.tracker_outages, **common, **options)
+    common["geofence"] = (lower, upper)
+    if dry_run:
+        from ergoloc.world.hardware.fakes import dry_run_robot
+
+        return dry_run_robot(backend, environment, lower, upper, x0, **common, **options)
+    if backend == "sphero":
+        from ergoloc.world.hardware.sphero import SpheroRobot
+
+        return SpheroRobot(x0, **common, **options)
+    from ergoloc.world.hardware.ros import RosRobot
+
+    return RosRobot(**common, **options)
 
 
 def contact_margin(robot) -> float:
@@ -116,6 +167,9 @@ def contact_margin(robot) -> float:
     float
         Margin in domain units.
     """
+    margin = getattr(robot, "contact_margin", None)
+    if isinstance(margin, float):  # a hardware robot knows its own
+        return margin
     body = getattr(robot, "body", None)
     if body is None:
         return 0.0
@@ -190,18 +244,32 @@ def ground_truth(robot, scenario: Scenario, stage: str, positions: np.ndarray
     true_contact : ndarray of bool, shape (k,)
         Kinematic robot: the sensing point is inside an object.  Physics
         robot: MuJoCo reported a contact with an object since the previous
-        sample (walls excluded).
+        sample (walls excluded).  Hardware robot: the reported position is
+        within the robot's contact margin of an object of the scenario (the
+        surveyed layout; moved by ``localize.theta`` in stage 2).
     object_index : ndarray of int, shape (k,)
         The object touched, -1 for none.
     """
     recorded = getattr(robot, "recorded", None)
-    if callable(recorded):
-        log = recorded()
+    log = recorded() if callable(recorded) else {}
+    if "contact_object" in log:
         obj = np.asarray(log["contact_object"], dtype=int)
         if "reported" in log:
             obj = obj[log["reported"]]
         obj = np.where(obj >= 0, obj, -1)
         return obj >= 0, obj
     environment = _stage_world(scenario, stage)[0]
-    obj = environment.object_index(positions) if len(positions) else np.zeros(0, dtype=int)
+    obj = _nearby_object(environment, positions, contact_margin(robot))
     return obj >= 0, obj
+
+
+def _nearby_object(environment, positions: np.ndarray, margin: float) -> np.ndarray:
+    """Index of the first object within ``margin`` of each position, -1 for none."""
+    if not len(positions):
+        return np.zeros(0, dtype=int)
+    if margin <= 0:
+        return environment.object_index(positions)
+    env = getattr(environment, "as_environment", lambda: environment)()
+    distances = np.stack([shape.signed_distance(positions) for shape in env])
+    near = distances <= margin
+    return np.where(near.any(axis=0), np.argmax(near, axis=0), -1)

@@ -10,11 +10,11 @@ centre of the domain), the search space W and the uniform prior over theta.
 Each key is described by the docstring under its field in the section
 classes below (:class:`DomainConfig`, the ``*Spec`` classes of
 ``[[objects]]``, :class:`RobotConfig`, :class:`SensorConfig`,
-:class:`ExploreConfig`, :class:`LocalizeConfig`); the same descriptions make
-the JSON schema of :func:`scenario_json_schema` (``ergoloc schema``) and the
-scenario reference of the documentation.  The free-form tables
-``[robot.options]`` and ``[explore.learner_options]`` are checked against
-the receiving class (:mod:`ergoloc.experiments.options`), ``[localize.filter]``
+:class:`ExploreConfig`, :class:`LocalizeConfig`, :class:`FaultsConfig`); the
+same descriptions make the JSON schema of :func:`scenario_json_schema`
+(``ergoloc schema``) and the scenario reference of the documentation.  The
+free-form tables ``[robot.options]`` and ``[explore.learner_options]`` are
+checked against the receiving class (:mod:`ergoloc.experiments.options`), ``[localize.filter]``
 against :class:`~ergoloc.localization.filter_settings.FilterSettings`.
 
 The default exploration floor of stage 1, ``[explore] uniform_weight`` =
@@ -65,8 +65,9 @@ from ergoloc.dynamics import ControlAffine, make_dynamics
 from ergoloc.experiments.bundled import resolve_scenario
 from ergoloc.experiments.options import learner_option_problems, robot_option_problems
 from ergoloc.localization.filter_settings import FilterSettings
-from ergoloc.names import BACKENDS, DYNAMICS, LEARNERS, SENSOR_MODES
+from ergoloc.names import BACKENDS, DYNAMICS, LEARNERS, SENSOR_MODES, SIMULATED_BACKENDS
 from ergoloc.world.environment import Environment, MovedEnvironment
+from ergoloc.world.faults import check_outages
 from ergoloc.world.kinematic import KinematicRobot
 from ergoloc.world.sensor import ContactSensor
 from ergoloc.world.shapes import (
@@ -374,6 +375,40 @@ class SensorConfig(_Table):
         return ContactSensor(self.mode, self.rate_hz, self.false_positive, self.false_negative)
 
 
+class FaultsConfig(_Table):
+    """``[faults]``: faults injected into the simulated backends, in both stages.
+
+    Tracker noise and latency are options of the robot (``[robot.options]``),
+    false contacts and misses rates of the sensor (``[sensor]``).
+    """
+
+    dropout: float = 0.0
+    """Probability that a sensor sample is lost (reading and position), in [0, 1);
+    independent per sample."""
+    tracker_outages: list[list[float]] = Field(default_factory=list)
+    """Intervals ``[start, end]`` (s since the start of a stage, ``0 <= start < end``)
+    without a pose from the tracker; physics backend only.  An outage stops the robot
+    once the pose is older than its ``pose_timeout``, and the run resumes when frames
+    are back, as on hardware."""
+
+    @field_validator("dropout")
+    @classmethod
+    def _probability(cls, value: float) -> float:
+        if not 0.0 <= value < 1.0:
+            raise ValueError(f"must be in [0, 1), got {value!r}")
+        return value
+
+    @model_validator(mode="after")
+    def _intervals(self):
+        check_outages(self.tracker_outages)
+        return self
+
+    @property
+    def any(self) -> bool:
+        """Whether any fault is configured."""
+        return self.dropout > 0 or bool(self.tracker_outages)
+
+
 class ExploreConfig(_Table):
     """``[explore]``: stage 1 (measurement model construction)."""
 
@@ -519,6 +554,8 @@ class Scenario(_Table):
     """Stage 1, measurement model construction."""
     localize: LocalizeConfig | None = None
     """Stage 2, localization of the moved environment (planar scenarios only; optional)."""
+    faults: FaultsConfig = Field(default_factory=FaultsConfig)
+    """Faults injected into the simulated backends (optional; none by default)."""
 
     _source: str = PrivateAttr(default="<scenario>")
 
@@ -566,7 +603,18 @@ class Scenario(_Table):
                              "robot.backend = 'kinematic'")
         if self.localize is not None:
             self._check_localize(env)
+        self._check_faults()
         return self
+
+    def _check_faults(self) -> None:
+        backend = self.robot.backend
+        if self.faults.any and backend not in SIMULATED_BACKENDS:
+            raise ValueError(f"faults: injected faults are for the simulated backends "
+                             f"({', '.join(SIMULATED_BACKENDS)}), got robot.backend = "
+                             f"{backend!r}")
+        if self.faults.tracker_outages and backend != "mujoco":
+            raise ValueError(f"faults.tracker_outages: needs the physics backend's tracker "
+                             f"(robot.backend = 'mujoco'), got robot.backend = {backend!r}")
 
     def _check_input_bound(self) -> None:
         u_max = self.robot.u_max

@@ -24,12 +24,14 @@ Recommended import::
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 
 import numpy as np
 
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.streams import control_steps
+from ergoloc.world.hardware.safety import exit_on_terminate
 from ergoloc.world.robot import Observation
 
 
@@ -60,6 +62,10 @@ class StageStepper:
         Control steps taken.
     steps : int
         Control steps of the whole run.
+    hardware : bool
+        Whether the robot is a hardware robot (set by the subclass): then
+        :meth:`run` turns ``SIGTERM`` into ``SystemExit``, so that a
+        terminated run stops the robot on its way out.
     """
 
     robot: object
@@ -74,6 +80,7 @@ class StageStepper:
         self.duration = float(duration)
         self.obs: Observation | None = None
         self.step_index = 0
+        self.hardware = False
         self._sample_t: list[np.ndarray] = []
         self._sample_positions: list[np.ndarray] = []
         self._readings: list[np.ndarray] = []
@@ -122,11 +129,12 @@ class StageStepper:
         progress : callable, optional
             ``progress(step, steps)`` after each control step.
         """
-        self.reset()
-        while not self.done:
-            self.step(self.control())
-            if progress is not None:
-                progress(self.step_index, self.steps)
+        with exit_on_terminate() if self.hardware else contextlib.nullcontext():
+            self.reset()
+            while not self.done:
+                self.step(self.control())
+                if progress is not None:
+                    progress(self.step_index, self.steps)
 
     def close(self) -> None:
         """Stop the robot and release it."""

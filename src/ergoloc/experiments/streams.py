@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 #: Names of the streams of a trial, in spawn order (append only: order fixes the streams).
-STREAMS = ("sensor", "controller", "learner", "filter", "eid", "robot")
+STREAMS = ("sensor", "controller", "learner", "filter", "eid", "robot", "faults")
 
 
 def trial_streams(seed: int, stage: str) -> dict[str, np.random.Generator]:

@@ -36,15 +36,15 @@ Recommended import::
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 
 from ergoloc.world.robot import Observation
+from ergoloc.world.sample_filter import SampleFilterRobot
 
 
-class TravelGatedRobot:
+class TravelGatedRobot(SampleFilterRobot):
     """A robot whose free readings are kept only ``min_travel`` away from the last kept one.
 
     Parameters
@@ -58,42 +58,23 @@ class TravelGatedRobot:
 
     Notes
     -----
-    If the wrapped robot keeps a per-sample log (``recorded()``), the
-    wrapper's ``recorded()`` adds ``reported`` (bool, one per logged
-    sample): whether the sample was passed on.  Rows logged during a step
-    that raised (a hardware stop) were never passed on and are marked
-    False.
+    ``recorded()`` marks the samples passed on (see
+    :class:`~ergoloc.world.sample_filter.SampleFilterRobot`).
     """
 
     def __init__(self, robot, min_travel: float):
         value = float(min_travel)
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"min_travel: must be a finite number > 0, got {min_travel!r}")
-        self.robot = robot
+        super().__init__(robot)
         self.min_travel = value
         self._anchor: np.ndarray | None = None
-        self._reported: list[np.ndarray] = []
 
-    def reset(self, seed: int | None = None) -> Observation:
-        """Reset the wrapped robot; the start position is the first reference point."""
-        obs = self.robot.reset(seed)
+    def _started(self, obs: Observation) -> None:
+        """The start position is the first reference point."""
         self._anchor = np.asarray(obs.position, dtype=float).copy()
-        self._reported = []
-        return obs
 
-    def step(self, u, duration: float) -> Observation:
-        """Step the wrapped robot and pass on the samples the gate keeps."""
-        if self._anchor is None:
-            raise ValueError("reset: call reset() before step()")
-        obs = self.robot.step(u, duration)
-        keep = self._gate(np.asarray(obs.sample_positions, dtype=float),
-                          np.asarray(obs.sample_readings))
-        self._reported.append(keep)
-        return dataclasses.replace(obs, sample_t=obs.sample_t[keep],
-                                   sample_positions=obs.sample_positions[keep],
-                                   sample_readings=obs.sample_readings[keep])
-
-    def _gate(self, positions: np.ndarray, readings: np.ndarray) -> np.ndarray:
+    def _keep(self, positions: np.ndarray, readings: np.ndarray) -> np.ndarray:
         """Mask of kept samples, shape (k,); moves the reference point along."""
         keep = np.zeros(readings.shape[0], dtype=bool)
         for i in range(readings.shape[0]):
@@ -101,27 +82,3 @@ class TravelGatedRobot:
                 keep[i] = True
                 self._anchor = positions[i].copy()
         return keep
-
-    def close(self) -> None:
-        """Close the wrapped robot."""
-        self.robot.close()
-
-    def __getattr__(self, name: str):
-        if name == "robot" or name.startswith("__"):
-            raise AttributeError(name)
-        inner = getattr(self.robot, name)
-        if name != "recorded" or not callable(inner):
-            return inner
-
-        def recorded() -> dict[str, np.ndarray]:
-            log = dict(inner())
-            reported = (np.concatenate(self._reported) if self._reported
-                        else np.zeros(0, dtype=bool))
-            n = len(log["t"])
-            if reported.size > n:
-                raise ValueError(f"recorded: {n} logged samples but {reported.size} gated; "
-                                 "the wrapped robot must log one row per sensor sample")
-            log["reported"] = np.r_[reported, np.zeros(n - reported.size, dtype=bool)]
-            return log
-
-        return recorded

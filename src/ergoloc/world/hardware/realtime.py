@@ -15,7 +15,19 @@ a :class:`Transport` (a Sphero over Bluetooth, a ROS robot over rosbridge):
 - The safety rules of :mod:`~ergoloc.world.hardware.safety` apply at every
   poll; on a violation the robot is stopped and
   :class:`~ergoloc.world.robot.RobotError` raised.  Everything recorded up to
-  then stays available from :meth:`RealtimeRobot.recorded`.
+  then stays available from :meth:`RealtimeRobot.recorded`.  A stale pose
+  first only stops the robot (no sample is taken while it holds); the run
+  goes on when a pose is back (:class:`~ergoloc.world.pose_hold.PoseHold`).
+- Every other way out of :meth:`~RealtimeRobot.reset` or
+  :meth:`~RealtimeRobot.step` -- a rejected command, any exception, a
+  ``KeyboardInterrupt``, a ``SystemExit`` from ``SIGTERM`` -- commands a stop
+  before it propagates, and a watchdog thread
+  (:class:`~ergoloc.world.hardware.safety.StepWatchdog`) stops the robot
+  when a step or the loop between two steps overruns ``step_timeout``, also
+  while a transport call hangs.
+- A robot that cannot be reached at reset raises a one-line
+  :class:`~ergoloc.world.robot.RobotError` ``"<name>: cannot reach the robot
+  (...)"``.
 
 Positions and velocities are in domain units; the transport converts to and
 from its own units.
@@ -37,12 +49,14 @@ from ergoloc.world.hardware.safety import (
     Clock,
     PoseWatchdog,
     SafetyConfig,
+    StepWatchdog,
     SystemClock,
     as_safety_config,
     stop_and_raise,
 )
 from ergoloc.world.physics.drive import VelocityCommand
 from ergoloc.world.physics.tracker import AlphaBetaFilter
+from ergoloc.world.pose_hold import PoseHold
 from ergoloc.world.robot import Observation, RobotError
 
 _EPS_T = 1e-9
@@ -92,6 +106,16 @@ class Transport(Protocol):
 _FIELDS = ("t", "position", "velocity", "reading", "command_velocity", "pose_age")
 
 
+def _geofence(box, margin: float) -> tuple[np.ndarray, np.ndarray] | None:
+    if box is None:
+        return None
+    lower, upper = (np.asarray(b, dtype=float) for b in box)
+    if lower.shape != (2,) or upper.shape != (2,) or np.any(lower >= upper):
+        raise ValueError(f"geofence: must be a box (lower (2,), upper (2,)) with lower < upper, "
+                         f"got {lower} - {upper}")
+    return lower - margin, upper + margin
+
+
 class RealtimeRobot:
     """Paced, guarded robot loop over a :class:`Transport`.
 
@@ -112,6 +136,14 @@ class RealtimeRobot:
         Defaults to the system's monotonic clock.
     alpha, beta : float
         Alpha-beta filter gains for the state estimate.
+    geofence : (array_like, array_like), optional
+        The box ``(lower (2,), upper (2,))`` the robot works in (domain
+        units); a tracked pose more than ``safety.geofence_margin`` outside
+        it stops the robot.  No geofence when ``None``.
+    contact_margin : float
+        Distance (domain units, >= 0) from the tracked position to an object
+        when the robot touches it (its body radius); what stage 1 is scored
+        against.
     """
 
     def __init__(
@@ -126,11 +158,15 @@ class RealtimeRobot:
         clock: Clock | None = None,
         alpha: float = 0.5,
         beta: float | None = None,
+        geofence=None,
+        contact_margin: float = 0.0,
     ):
         if not (math.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"rate_hz: must be > 0, got {rate_hz}")
         if not (math.isfinite(poll_hz) and poll_hz >= rate_hz):
             raise ValueError(f"poll_hz: must be >= rate_hz={rate_hz}, got {poll_hz}")
+        if not (math.isfinite(contact_margin) and contact_margin >= 0):
+            raise ValueError(f"contact_margin: must be >= 0, got {contact_margin}")
         self.safety = as_safety_config(safety)
         self.transport = transport
         self.rate_hz = float(rate_hz)
@@ -139,6 +175,10 @@ class RealtimeRobot:
         self.command = VelocityCommand(max_speed, u_max, command_mode)
         self.filter = AlphaBetaFilter(alpha, beta)
         self.watchdog = PoseWatchdog(self.safety.pose_timeout)
+        self.hold = PoseHold(self.safety.pose_timeout, self.safety.resume_timeout)
+        self.step_watchdog = StepWatchdog(self.clock, lambda: self.transport.stop())
+        self.geofence = _geofence(geofence, self.safety.geofence_margin)
+        self.contact_margin = float(contact_margin)
         self._t0: float | None = None
         self._next_sample = 1
         self._events = 0
@@ -154,6 +194,7 @@ class RealtimeRobot:
     # --------------------------------------------------------------- safety
     def _fail(self, reason: str):
         self._failure = reason
+        self.step_watchdog.disarm()
         stop_and_raise(self.name, reason, self.transport.stop)
 
     def _call(self, what: str, fn, *args):
@@ -164,17 +205,53 @@ class RealtimeRobot:
         except Exception as err:  # any transport failure stops the robot
             self._fail(f"lost connection ({what}: {type(err).__name__}: {err})")
 
+    def _stop_on_way_out(self, err: BaseException) -> None:
+        """Command a stop for an error that is about to propagate; its failure is ignored."""
+        self.step_watchdog.disarm()
+        if not isinstance(err, ValueError):  # a rejected command leaves the robot usable
+            self._failure = f"{type(err).__name__}: {err}".rstrip(": ")
+        try:
+            self.transport.stop()
+        except Exception:  # the original error is the one to report
+            pass
+
+    def _check_watchdog(self) -> None:
+        """Raise once the watchdog has fired, stopping again: a hung command may have
+        gone through after the watchdog's stop."""
+        fired = self.step_watchdog.fired
+        if fired is not None:
+            self._fail(fired)
+
+    def _check_geofence(self, p: np.ndarray) -> None:
+        if self.geofence is None:
+            return
+        lower, upper = self.geofence
+        if np.any(p < lower) or np.any(p > upper):
+            m = self.safety.geofence_margin
+            self._fail(f"geofence: pose [{p[0]:.3f}, {p[1]:.3f}] left the box "
+                       f"{np.round(lower + m, 6).tolist()} - {np.round(upper - m, 6).tolist()} "
+                       f"by more than geofence_margin={m}")
+
     def _poll(self, now: float) -> None:
-        """Check the link, take a new pose and the collision events."""
+        """Check the link, the watchdog, a new pose, the pose's age and the collision events."""
+        self._check_watchdog()
         if not self._call("connection check", self.transport.connected):
             self._fail("lost connection")
         got = self._call("pose", self.transport.pose)
         if got is not None and self.watchdog.feed(got[0], now):
-            self.filter.update(now - self._t0, np.asarray(got[1], dtype=float))
-        if self.watchdog.stale(now):
+            p = np.asarray(got[1], dtype=float)
+            self._check_geofence(p)
+            self.filter.update(now - self._t0, p)
+        action = self.hold.check(self.watchdog.age(now))
+        if action == "stop":
+            self._call("stop", self.transport.stop)
+            self.command.reset()
+            self._v_cmd = np.zeros(2)
+        elif action == "abort":
             self._fail(
                 f"stale pose: none for {self.watchdog.age(now):.3f} s "
-                f"(pose_timeout={self.safety.pose_timeout} s)"
+                f"(pose_timeout={self.safety.pose_timeout} s, "
+                f"resume_timeout={self.safety.resume_timeout} s)"
             )
         self._events += int(self._call("collisions", self.transport.take_collisions))
 
@@ -186,12 +263,39 @@ class RealtimeRobot:
         ----------
         seed : int, optional
             Ignored (a real robot has no seed); accepted for the protocol.
+
+        Raises
+        ------
+        RobotError
+            ``"<name>: cannot reach the robot (...)"`` when the connection
+            fails, or after a stop when no pose arrives in time.
         """
         del seed
         self._failure = None
-        self._call("connect", self.transport.open)
+        self._connect()
+        try:
+            return self._start()
+        except RobotError:
+            raise
+        except BaseException as err:  # an interrupt while waiting: stop, then propagate
+            self._stop_on_way_out(err)
+            raise
+
+    def _connect(self) -> None:
+        try:
+            self.transport.open()
+        except ImportError:
+            raise
+        except Exception as err:
+            self._failure = "cannot reach the robot"
+            raise RobotError(f"{self.name}: cannot reach the robot ({type(err).__name__}: "
+                             f"{' '.join(str(err).split())})") from None
+
+    def _start(self) -> Observation:
         self._call("stop", self.transport.stop)
+        self.step_watchdog.start()
         self.watchdog.reset()
+        self.hold.reset()
         start = self.clock.monotonic()
         while True:
             now = self.clock.monotonic()
@@ -207,6 +311,7 @@ class RealtimeRobot:
         self._call("collisions", self.transport.take_collisions)
         self._t0 = now
         p = np.asarray(got[1], dtype=float).copy()
+        self._check_geofence(p)
         self.filter.reset(0.0, p)
         self.command.reset()
         self._v_cmd = np.zeros(2)
@@ -216,9 +321,11 @@ class RealtimeRobot:
         return Observation(t=0.0, state=np.r_[p, 0.0, 0.0], position=p)
 
     def _sample(self, t: float, now: float, out: dict) -> None:
-        p = self.filter.position.copy()
         y = int(self._events > 0)
         self._events = 0
+        if self.hold.holding:  # no pose to place a reading at
+            return
+        p = self.filter.position.copy()
         log = self._log
         log["t"].append(t)
         log["position"].append(p)
@@ -247,8 +354,12 @@ class RealtimeRobot:
         Raises
         ------
         RobotError
-            After stopping the robot, on a lost connection, a stale pose or a
-            step overrunning by more than ``step_timeout``.
+            After stopping the robot, on a lost connection, a lost pose, a
+            pose outside the geofence or a step overrunning by more than
+            ``step_timeout``.
+        ValueError
+            After stopping the robot, for a rejected command (``u`` beyond
+            its bound); the robot may be stepped again.
         """
         if self._t0 is None:
             raise ValueError("reset: call reset() before step()")
@@ -257,10 +368,24 @@ class RealtimeRobot:
         duration = float(duration)
         if not (math.isfinite(duration) and duration > 0):
             raise ValueError(f"duration: must be > 0, got {duration}")
+        try:
+            self._check_watchdog()
+            return self._step(u, duration)
+        except RobotError:
+            raise
+        except BaseException as err:  # rejected command, interrupt, SIGTERM, any error
+            self._stop_on_way_out(err)
+            raise
+
+    def _step(self, u, duration: float) -> Observation:
+        timeout = self.safety.step_timeout
         t_end = self.clock.monotonic() + duration
+        self.step_watchdog.arm(t_end + timeout, f"timeout: step of {duration} s not over "
+                                                f"{timeout} s after its end (step_timeout)")
         v_d = self.command.update(u, duration, self.filter.velocity)
         self._v_cmd = v_d
-        self._call("command", self.transport.send_velocity, v_d)
+        if not self.hold.holding:
+            self._call("command", self.transport.send_velocity, v_d)
         sample_period = 1.0 / self.rate_hz
         out: dict[str, list] = {"t": [], "p": [], "y": []}
         while True:
@@ -274,11 +399,13 @@ class RealtimeRobot:
             next_sample = self._t0 + self._next_sample * sample_period
             wake = min(t_end, next_sample, now + self.poll_period)
             self.clock.sleep(wake - now)
-        if now - t_end > self.safety.step_timeout:
+        if now - t_end > timeout:
             self._fail(
                 f"timeout: step overran its {duration} s by {now - t_end:.3f} s "
-                f"(step_timeout={self.safety.step_timeout} s)"
+                f"(step_timeout={timeout} s)"
             )
+        self.step_watchdog.arm(now + timeout, f"timeout: no new step within step_timeout="
+                                              f"{timeout} s of the previous one")
         p = self.filter.position.copy()
         return Observation(
             t=now - self._t0,
@@ -290,16 +417,22 @@ class RealtimeRobot:
         )
 
     def close(self) -> None:
-        """Stop the robot and release the transport.
+        """Stop the watchdog and the robot, and release the transport.
 
         A stop that fails because the link is already gone is not an error
-        here: there is nothing left to stop through it.
+        here: there is nothing left to stop through it.  After a failure
+        (which the caller is reporting) a failing release is ignored too.
         """
+        self.step_watchdog.close()
         try:
             self.transport.stop()
         except Exception:  # the link may already be down
             pass
-        self.transport.close()
+        try:
+            self.transport.close()
+        except Exception:
+            if self._failure is None:
+                raise
 
     def recorded(self) -> dict[str, np.ndarray]:
         """Samples recorded since reset, also after a :class:`RobotError`.
@@ -309,7 +442,8 @@ class RealtimeRobot:
         dict of ndarray
             ``t`` (k,), ``position`` (k, 2), ``velocity`` (k, 2) estimates,
             ``reading`` (k,), ``command_velocity`` (k, 2) and ``pose_age``
-            (k,) seconds since the last new pose; domain units.
+            (k,) seconds since the last new pose; domain units.  No sample is
+            recorded while a stale pose holds the robot.
         """
         log = self._log
         return {

@@ -266,8 +266,11 @@ class RosRobot(RealtimeRobot):
 
     Parameters
     ----------
-    rate_hz, u_max, command_mode, safety, poll_hz, clock, alpha, beta :
+    rate_hz, u_max, command_mode, safety, poll_hz, clock, alpha, beta, geofence :
         See :class:`~ergoloc.world.hardware.realtime.RealtimeRobot`.
+    body_radius : float
+        Distance (m, >= 0) from the tracked point to an object the robot
+        touches (a bumper at the tracked point: 0 m); the contact margin stage 1 is scored with.
     max_speed : float
         Top commanded speed (m/s).
     host, port, cmd_topic, pose_topic, collision_topic, pose_type,
@@ -287,6 +290,8 @@ class RosRobot(RealtimeRobot):
         clock=None,
         alpha: float = 0.5,
         beta: float | None = None,
+        geofence=None,
+        body_radius: float = 0.0,
         host: str = "localhost",
         port: int = 9090,
         cmd_topic: str = "/cmd_vel",
@@ -329,4 +334,6 @@ class RosRobot(RealtimeRobot):
             clock=clock,
             alpha=alpha,
             beta=beta,
+            geofence=geofence,
+            contact_margin=body_radius / length_scale,
         )

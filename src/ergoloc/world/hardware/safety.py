@@ -1,13 +1,24 @@
 """Safety rules shared by the hardware robots (Sphero, ROS).
 
-A real robot must not keep rolling when the loop loses sight of it.  The
-adapters stop it and raise :class:`ergoloc.world.robot.RobotError` when
+A real robot must not keep rolling when the loop loses sight of it, or when
+the loop itself stops.  The adapters command a stop on every way out of a
+step or a run, and raise :class:`ergoloc.world.robot.RobotError` when
 
 - the connection is lost (the transport says so or a transport call fails),
-- the pose is stale: no new pose for more than ``pose_timeout`` seconds,
-- a step overruns: it ends more than ``step_timeout`` seconds after its
-  requested duration (a blocked transport), or no first pose arrives within
-  ``connect_timeout`` seconds of a reset.
+- the pose is lost: no new pose for more than ``pose_timeout`` seconds stops
+  the robot (:class:`~ergoloc.world.pose_hold.PoseHold`), which resumes when
+  a pose is back; none for ``resume_timeout`` more seconds ends the run,
+- the tracked pose leaves the geofence, the stage's box grown by
+  ``geofence_margin``,
+- a step overruns: :class:`StepWatchdog`, a thread of its own, stops the
+  robot when a step has not ended ``step_timeout`` seconds after its
+  requested duration (a transport call that hangs), or when no new step
+  follows the previous one within ``step_timeout`` (a loop that hangs),
+- no first pose arrives within ``connect_timeout`` seconds of a reset.
+
+A rejected command (a control beyond its bound), an exception of the loop,
+a ``KeyboardInterrupt`` or a ``SIGTERM`` (turned into ``SystemExit`` by
+:func:`exit_on_terminate`) also stop the robot before they propagate.
 
 Times come from a :class:`Clock` (``monotonic()`` and ``sleep()``), so tests
 drive the rules with a fake clock.  :func:`stop_and_raise` is the single way
@@ -17,14 +28,18 @@ the reason, and whether the stop command went through.
 Recommended import::
 
     from ergoloc.world.hardware.safety import (
-        Clock, PoseWatchdog, SafetyConfig, SystemClock, as_safety_config, stop_and_raise)
+        Clock, PoseWatchdog, SafetyConfig, StepWatchdog, SystemClock, as_safety_config,
+        exit_on_terminate, stop_and_raise)
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import NoReturn, Protocol, runtime_checkable
 
@@ -66,17 +81,27 @@ class SafetyConfig:
         Longest tolerated overrun of a step past its duration, > 0.
     connect_timeout : float
         Longest wait for the connection and the first pose at reset, > 0.
+    resume_timeout : float
+        Longest wait, after a stale pose stopped the robot, for a pose to come
+        back before the run fails, > 0.
+    geofence_margin : float
+        How far (domain units, >= 0) the tracked pose may leave the stage's
+        box before the robot is stopped.
     """
 
     pose_timeout: float = 0.5
     step_timeout: float = 0.5
     connect_timeout: float = 10.0
+    resume_timeout: float = 5.0
+    geofence_margin: float = 0.1
 
     def __post_init__(self):
-        for name in ("pose_timeout", "step_timeout", "connect_timeout"):
+        for name in ("pose_timeout", "step_timeout", "connect_timeout", "resume_timeout"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: must be > 0, got {value}")
+        if not (math.isfinite(self.geofence_margin) and self.geofence_margin >= 0):
+            raise ValueError(f"geofence_margin: must be >= 0, got {self.geofence_margin}")
 
 
 def as_safety_config(value) -> SafetyConfig:
@@ -157,3 +182,107 @@ def stop_and_raise(name: str, reason: str, stop: Callable[[], None]) -> NoReturn
     except Exception as err:  # any transport failure is reported
         outcome = f"stop command failed ({type(err).__name__}: {err})"
     raise RobotError(f"{name}: {reason}; {outcome}")
+
+
+class StepWatchdog:
+    """A thread that stops the robot when a deadline on the clock passes.
+
+    The loop arms it with a deadline (the end of a step plus the step
+    timeout); if the clock passes the deadline before the loop arms it again
+    or disarms it -- a transport call hangs, or the loop stops calling --
+    the watchdog calls ``stop`` from its own thread and remembers why.  The
+    loop raises on its next look (:attr:`fired`).
+
+    Parameters
+    ----------
+    clock : Clock
+        The loop's clock (the watchdog only reads it).
+    stop : callable
+        Commands the stop; its failure is remembered, not raised.
+    check_period : float
+        Seconds of real time between two looks at the clock, > 0.
+    """
+
+    def __init__(self, clock: Clock, stop: Callable[[], None], check_period: float = 0.01):
+        if not (math.isfinite(check_period) and check_period > 0):
+            raise ValueError(f"check_period: must be > 0, got {check_period}")
+        self.clock = clock
+        self._stop = stop
+        self.check_period = float(check_period)
+        self._lock = threading.Lock()
+        self._deadline = math.inf
+        self._reason = ""
+        self.fired: str | None = None
+        self._closed = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> None:
+        """Start the thread (idempotent); forget an earlier firing."""
+        with self._lock:
+            self.fired = None
+            self._deadline = math.inf
+        if self._thread is None or not self._thread.is_alive():
+            self._closed.clear()
+            self._thread = threading.Thread(target=self._watch, name="ergoloc-watchdog",
+                                            daemon=True)
+            self._thread.start()
+
+    def arm(self, deadline: float, reason: str) -> None:
+        """Stop the robot with ``reason`` unless re-armed before ``deadline`` (clock s)."""
+        with self._lock:
+            self._deadline = float(deadline)
+            self._reason = reason
+
+    def disarm(self) -> None:
+        """No deadline until the next :meth:`arm`."""
+        with self._lock:
+            self._deadline = math.inf
+
+    def close(self) -> None:
+        """Stop the thread."""
+        self.disarm()
+        self._closed.set()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout=1.0)
+        self._thread = None
+
+    def _watch(self) -> None:
+        while not self._closed.wait(self.check_period):
+            with self._lock:
+                due = self.clock.monotonic() > self._deadline
+                if due:
+                    self._deadline = math.inf
+                    reason = self._reason
+            if due:
+                self._fire(reason)
+
+    def _fire(self, reason: str) -> None:
+        try:
+            self._stop()
+            outcome = "stop commanded"
+        except Exception as err:  # any transport failure is reported
+            outcome = f"stop command failed ({type(err).__name__}: {err})"
+        with self._lock:
+            self.fired = f"{reason}; {outcome} by the watchdog"
+
+
+@contextlib.contextmanager
+def exit_on_terminate() -> Iterator[None]:
+    """Turn ``SIGTERM`` into ``SystemExit(143)`` for the duration of the block.
+
+    A terminated run then unwinds like an interrupted one: the robot's guard
+    commands a stop and ``finally`` blocks close the robot.  Outside the main
+    thread (where no handler can be installed) the block runs unchanged.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def _terminate(signum, frame):
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)

@@ -230,8 +230,11 @@ class SpheroRobot(RealtimeRobot):
     ----------
     x0 : array_like, shape (2,)
         Start position (domain units).
-    rate_hz, u_max, command_mode, safety, poll_hz, clock, alpha, beta :
+    rate_hz, u_max, command_mode, safety, poll_hz, clock, alpha, beta, geofence :
         See :class:`~ergoloc.world.hardware.realtime.RealtimeRobot`.
+    body_radius : float
+        Distance (m, >= 0) from the tracked point to an object the robot
+        touches (SPRK+: 0.0365 m); the contact margin stage 1 is scored with.
     max_speed : float
         Top commanded speed (m/s), at most ``top_speed``.
     api, toy_name, scan_timeout, aim, top_speed, length_scale, pose_source,
@@ -251,6 +254,8 @@ class SpheroRobot(RealtimeRobot):
         clock=None,
         alpha: float = 0.5,
         beta: float | None = None,
+        geofence=None,
+        body_radius: float = 0.0365,
         api=None,
         toy_name: str | None = None,
         scan_timeout: float = 10.0,
@@ -286,4 +291,6 @@ class SpheroRobot(RealtimeRobot):
             clock=clock,
             alpha=alpha,
             beta=beta,
+            geofence=geofence,
+            contact_margin=body_radius / length_scale,
         )

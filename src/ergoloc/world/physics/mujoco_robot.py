@@ -38,6 +38,13 @@ event, so a reading is not placed where the robot rebounded to by the next
 sample.  Time advances in whole physics steps, so
 ``duration`` must be a multiple of ``dt_physics``.
 
+Tracker outages (``tracker_outages``, the scenario's ``[faults]``): no
+frame is captured within the given intervals.  Once the last delivered
+frame is older than ``pose_timeout`` the robot is stopped and held, with no
+sensor sample taken, as the hardware loop does
+(:class:`~ergoloc.world.pose_hold.PoseHold`); when frames are back the next
+step commands it again.
+
 Randomness (tracker and IMU noise) comes only from the generator given to
 the constructor or created by ``reset(seed)``; runs are bit-for-bit
 repeatable.
@@ -54,6 +61,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ergoloc.world.faults import check_outages, in_outage
 from ergoloc.world.physics.collision import CollisionConfig, CollisionDetector, body_frame
 from ergoloc.world.physics.drive import SpheroDrive, VelocityCommand, heading_speed
 from ergoloc.world.physics.scene import (
@@ -65,6 +73,7 @@ from ergoloc.world.physics.scene import (
     build_scene,
 )
 from ergoloc.world.physics.tracker import OverheadTracker, TrackerConfig
+from ergoloc.world.pose_hold import PoseHold
 from ergoloc.world.robot import Observation
 
 _EPS_T = 1e-9
@@ -135,6 +144,11 @@ class MujocoRobot:
         Height of the object prisms (m).
     n_outline : int
         Outline points asked from shapes.
+    tracker_outages : sequence of (float, float)
+        Intervals ``[start, end)`` (s since reset) without tracker frames.
+    pose_timeout : float
+        Age (s) of the last tracker frame beyond which the robot is stopped
+        until frames are back.
     """
 
     def __init__(
@@ -157,8 +171,12 @@ class MujocoRobot:
         reading_position: str = "sample",
         object_height: float = 0.1,
         n_outline: int = 64,
+        tracker_outages=(),
+        pose_timeout: float = 0.5,
     ):
         mujoco = import_mujoco()
+        self.tracker_outages = check_outages(tracker_outages)
+        self.hold = PoseHold(pose_timeout)
         if not (math.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"rate_hz: must be > 0, got {rate_hz}")
         if reading_position not in READING_POSITIONS:
@@ -278,6 +296,7 @@ class MujocoRobot:
         self.command.reset()
         self.detector.reset()
         self.tracker.reset(0.0, self._true_position())
+        self.hold.reset()
         self._ready = True
         p = self.x0.copy()
         return Observation(t=0.0, state=np.r_[p, 0.0, 0.0], position=p)
@@ -369,7 +388,20 @@ class MujocoRobot:
             self._latched_event = True
             self._detections.append(t)
 
+    def _check_pose(self, t: float) -> None:
+        """Stop the robot while the tracker's last frame is stale (see the module docstring)."""
+        if self.hold.check(t - self.tracker.filter.t) == "stop":
+            self._speed_cmd = 0.0
+            self._v_cmd = np.zeros(2)
+            self.command.reset()
+
     def _sensor_sample(self, out: dict) -> None:
+        if self.hold.holding:  # no pose to place a reading at
+            self._latched_event = False
+            self._event_position = None
+            self._latched_contact = False
+            self._latched_object = -1
+            return
         p_m, v_m = self.tracker.estimate(self.t)
         if self._latched_event and self.reading_position == "event":
             p_m = self._event_position
@@ -416,6 +448,8 @@ class MujocoRobot:
         v_d = self.command.update(u, float(duration), v_hat / self.length_scale)
         self._v_cmd = v_d
         self._psi_cmd, self._speed_cmd = heading_speed(v_d * self.length_scale, self._psi_cmd)
+        if self.hold.holding:
+            self._speed_cmd = 0.0
         imu_period = 1.0 / self.collision_config.imu_rate_hz
         sample_period = 1.0 / self.rate_hz
         out: dict[str, list] = {"t": [], "p": [], "y": []}
@@ -425,9 +459,11 @@ class MujocoRobot:
             while self._next_imu * imu_period <= t + _EPS_T:
                 self._imu_sample()
                 self._next_imu += 1
-            if self.tracker.frame_due(t):
+            if self.tracker.frame_due(t) and not (self.tracker_outages
+                                                  and in_outage(self.tracker_outages, t)):
                 self.tracker.capture(t, self._true_position(), self.rng)
             self.tracker.deliver(t)
+            self._check_pose(t)
             while self._next_sample * sample_period <= t + _EPS_T:
                 self._sensor_sample(out)
                 self._next_sample += 1

@@ -1,0 +1,80 @@
+"""Injected faults of the simulated robots (scenario section ``[faults]``).
+
+- ``dropout``: :class:`DropoutRobot` loses each sensor sample with a fixed
+  probability, independently, as a lossy radio link or a busy sensor
+  thread would: the sample is gone, reading and position alike.
+- ``tracker_outages``: intervals without a pose on the physics backend;
+  applied by :class:`~ergoloc.world.physics.mujoco_robot.MujocoRobot`
+  itself (its tracker captures no frame then), with the stale-pose handling
+  of the hardware (:class:`~ergoloc.world.pose_hold.PoseHold`).
+
+Tracker noise and latency are the robot's own options, false contacts and
+misses the sensor's (``[sensor]``).
+
+Recommended import::
+
+    from ergoloc.world.faults import DropoutRobot, check_outages
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ergoloc.world.sample_filter import SampleFilterRobot
+
+
+class DropoutRobot(SampleFilterRobot):
+    """A robot that loses each sensor sample with probability ``dropout``.
+
+    Parameters
+    ----------
+    robot : Robot
+        Any backend; other attributes are reached through the wrapper.
+    dropout : float
+        Probability that a sample is lost, in [0, 1).
+    rng : numpy.random.Generator
+        One uniform draw per sample.
+    """
+
+    def __init__(self, robot, dropout: float, rng: np.random.Generator):
+        value = float(dropout)
+        if not (math.isfinite(value) and 0.0 <= value < 1.0):
+            raise ValueError(f"dropout: must be in [0, 1), got {dropout!r}")
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
+        super().__init__(robot)
+        self.dropout = value
+        self.rng = rng
+
+    def _keep(self, positions: np.ndarray, readings: np.ndarray) -> np.ndarray:
+        return self.rng.random(readings.shape[0]) >= self.dropout
+
+
+def check_outages(outages) -> list[tuple[float, float]]:
+    """Validated outage intervals ``[(start, end), ...]`` (s since reset), sorted.
+
+    Raises
+    ------
+    ValueError
+        ``tracker_outages[i]: ...`` for an interval that is not two finite
+        times with ``0 <= start < end``.
+    """
+    checked = []
+    for i, interval in enumerate(outages or ()):
+        values = list(interval)
+        if len(values) != 2 or not all(math.isfinite(float(v)) for v in values):
+            raise ValueError(f"tracker_outages[{i}]: must be two finite times [start, end], "
+                             f"got {values}")
+        start, end = (float(v) for v in values)
+        if not 0.0 <= start < end:
+            raise ValueError(f"tracker_outages[{i}]: must satisfy 0 <= start < end, got "
+                             f"[{start:g}, {end:g}]")
+        checked.append((start, end))
+    return sorted(checked)
+
+
+def in_outage(outages: list[tuple[float, float]], t: float) -> bool:
+    """Whether time ``t`` (s) falls in one of the intervals ``[start, end)``."""
+    return any(start <= t < end for start, end in outages)
