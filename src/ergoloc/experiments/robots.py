@@ -259,7 +259,8 @@ def ground_truth(robot, scenario: Scenario, stage: str, positions: np.ndarray
         obj = np.where(obj >= 0, obj, -1)
         return obj >= 0, obj
     environment = _stage_world(scenario, stage)[0]
-    obj = _nearby_object(environment, positions, contact_margin(robot))
+    reach = contact_margin(robot) + float(getattr(robot, "sample_travel", 0.0))
+    obj = _nearby_object(environment, positions, reach)
     return obj >= 0, obj
 
 

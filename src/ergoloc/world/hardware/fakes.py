@@ -40,6 +40,8 @@ from ergoloc.world.hardware.sphero import SPHERO_SPEED_UNITS, SpheroRobot
 
 #: Simulated seconds per tick of :class:`SimulatedClock`.
 TICK = 0.002
+#: Distance (domain units) beyond an object's bounding box at which the floor stops measuring.
+NEAR = 0.05
 
 
 class SimulatedClock:
@@ -90,6 +92,8 @@ class FakeFloor:
                  pose_hz: float = 30.0, rebound: float = 0.01, dead_time: float = 0.2):
         self.clock = clock
         self.environment = environment
+        shapes = getattr(environment, "as_environment", lambda: environment)()
+        self._boxes = [(shape, shape.bounds()) for shape in shapes]
         self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
         self.p = np.asarray(x0, float).copy()
         self.radius = float(radius)
@@ -113,7 +117,13 @@ class FakeFloor:
         self.commands.append(("stop", 0) if not np.any(v) else ("velocity", v))
 
     def _clearance(self, p: np.ndarray) -> float:
-        return float(self.environment.signed_distance(p[None])[0]) - self.radius
+        """Distance from the body to the nearest object; exact only near one (bounding boxes)."""
+        pad = self.radius + NEAR
+        near = [shape for shape, (lo, hi) in self._boxes
+                if np.all(p >= lo - pad) and np.all(p <= hi + pad)]
+        if not near:
+            return NEAR
+        return min(float(shape.signed_distance(p[None])[0]) for shape in near) - self.radius
 
     def _normal(self) -> np.ndarray:
         """Outward unit normal of the nearest object at the robot (finite differences)."""

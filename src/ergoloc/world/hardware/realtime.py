@@ -191,6 +191,12 @@ class RealtimeRobot:
         """The transport's name."""
         return self.transport.name
 
+    @property
+    def sample_travel(self) -> float:
+        """Farthest the robot moves between two samples (domain units): how far from the
+        touch a latched collision reading can be placed."""
+        return self.command.max_speed / self.rate_hz
+
     # --------------------------------------------------------------- safety
     def _fail(self, reason: str):
         self._failure = reason
