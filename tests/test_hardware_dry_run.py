@@ -202,3 +202,13 @@ def test_dry_run_robot_refuses_a_simulated_backend():
     env = Environment([Circle([0.5, 0.5], 0.1)])
     with pytest.raises(ValueError, match="backend: a dry run needs a hardware backend"):
         dry_run_robot("mujoco", env, [0, 0], [1, 1], [0.1, 0.1])
+
+
+@pytest.mark.parametrize("command", [["compare", "--seeds", "2"], ["demo"]])
+def test_many_run_commands_refuse_a_hardware_backend(tmp_path, command):
+    path = tmp_path / "sphero.toml"
+    path.write_text(hardware_toml("sphero"))
+    result = runner.invoke(app, [*command, "--scenario", str(path), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2, result.output
+    assert "runs simulated robots only" in result.output and "'sphero'" in result.output
+    assert not (tmp_path / "o").exists()

@@ -40,7 +40,7 @@ from ergoloc.experiments.metrics import (
     paired_tests,
     wilson_interval,
 )
-from ergoloc.experiments.robots import check_backend
+from ergoloc.experiments.robots import check_backend, check_simulated
 from ergoloc.experiments.rundir import run_directory, write_json
 from ergoloc.experiments.scenario import load_scenario
 from ergoloc.experiments.trials import STAGES, run_trial
@@ -92,6 +92,7 @@ def compare(scenario, *, seeds: int, stage: str = "both",
     if stage != "explore" and loaded.localize is None:
         raise ValueError(f"{loaded.source}: localize: stage {stage!r} needs a [localize] "
                          "section")
+    check_simulated(loaded, "compare")
     check_backend(loaded.robot.backend)
     tasks = [dict(scenario=str(scenario), seed=s, stage=stage,
                   controllers=tuple(controllers), explore_duration=explore_duration,

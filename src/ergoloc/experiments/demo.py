@@ -21,6 +21,7 @@ from pathlib import Path
 from ergoloc.experiments.choices import DEMO_OUT, DEMO_SCENARIO
 from ergoloc.experiments.explore import explore, write_explore
 from ergoloc.experiments.localize import localize, write_localize
+from ergoloc.experiments.robots import check_simulated
 from ergoloc.experiments.rundir import check_target, run_directory, write_json
 from ergoloc.experiments.scenario import load_scenario
 
@@ -57,6 +58,7 @@ def run_demo(out=None, *, scenario=DEMO_SCENARIO, seed: int = 0, overwrite: bool
         The summary written to ``summary.json``: the stage metrics.
     """
     loaded = load_scenario(scenario)
+    check_simulated(loaded, "the demo")
     target = {"overwrite": overwrite,
               "replaceable": _is_demo_directory if out is None else None}
     out = Path(DEMO_OUT if out is None else out)

@@ -64,6 +64,21 @@ def check_dry_run(scenario: Scenario, dry_run: bool) -> None:
                          f"robot.backend = {backend!r}, which is simulated already")
 
 
+def check_simulated(scenario: Scenario, what: str) -> None:
+    """Refuse a hardware backend where many or unattended runs would drive the robot.
+
+    Raises
+    ------
+    ValueError
+        ``robot.backend: ...`` naming ``what`` (e.g. ``"compare"``).
+    """
+    backend = scenario.robot.backend
+    if backend in HARDWARE_BACKENDS:
+        raise ValueError(f"robot.backend: {what} runs simulated robots only, {scenario.source} "
+                         f"has the hardware backend {backend!r}; run `ergoloc explore` and "
+                         "`ergoloc localize` on the robot")
+
+
 def check_backend(backend: str, dry_run: bool = False) -> None:
     """Fail early, before any work, when a backend's optional package is missing.
 

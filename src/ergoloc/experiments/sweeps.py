@@ -22,7 +22,7 @@ import numpy as np
 from ergoloc.experiments.executors import check_jobs, run_tasks
 from ergoloc.experiments.localize import localize
 from ergoloc.experiments.metrics import wilson_interval
-from ergoloc.experiments.robots import check_backend
+from ergoloc.experiments.robots import check_backend, check_simulated
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import sweep_generator
@@ -99,6 +99,7 @@ def transform_sweep(scenario: Scenario, model: GridModel, *, n: int = 20, seed: 
         runs that converged) and ``converged``.
     """
     check_jobs(jobs)
+    check_simulated(scenario, "sweep")
     check_backend(scenario.robot.backend)
     thetas = draw_transforms(scenario, n, sweep_generator(seed))
     tasks = [dict(scenario=scenario, model=model, theta=th, seed=int(seed) + i,
