@@ -17,6 +17,7 @@ from ergoloc.experiments.scenario import scenario_from_dict
 from ergoloc.experiments.tomlfile import dumps
 from ergoloc.world.environment import Environment
 from ergoloc.world.hardware.fakes import FakeFloor, SimulatedClock, dry_run_robot
+from ergoloc.world.robot import RobotError
 from ergoloc.world.shapes import Circle
 
 runner = CliRunner()
@@ -212,3 +213,49 @@ def test_many_run_commands_refuse_a_hardware_backend(tmp_path, command):
     assert result.exit_code == 2, result.output
     assert "runs simulated robots only" in result.output and "'sphero'" in result.output
     assert not (tmp_path / "o").exists()
+
+
+def stand_in(backend):
+    env = Environment([Circle([0.5, 0.5], 0.1)])
+    robot = dry_run_robot(backend, env, [0, 0], [1, 1], [0.2, 0.2], rate_hz=20.0, u_max=1.0,
+                          geofence=([0, 0], [1, 1]))
+    robot.reset()
+    robot.step(np.array([1.0, 0.0]), 0.3)
+    assert robot.floor.commands[-1][0] == "velocity"
+    return robot
+
+
+def _interrupt_soon(robot):
+    start = robot.clock.t
+
+    def hook(t, dt):
+        if t - start > 0.05:
+            robot.clock.hooks.remove(hook)
+            raise KeyboardInterrupt
+
+    robot.clock.hooks.append(hook)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("way_out", ["rejected command", "interrupt", "lost link", "close"])
+def test_each_backend_ends_with_a_stop(backend, way_out):
+    robot = stand_in(backend)
+    if way_out == "rejected command":
+        with pytest.raises(ValueError, match="u_max"):
+            robot.step(np.array([3.0, 0.0]), 0.1)
+    elif way_out == "interrupt":
+        _interrupt_soon(robot)
+        with pytest.raises(KeyboardInterrupt):
+            robot.step(np.array([1.0, 0.0]), 0.3)
+    elif way_out == "lost link" and backend == "sphero":
+        robot.transport.api.get_location = lambda: 1 / 0  # a failing Bluetooth call
+        with pytest.raises(RobotError, match="lost connection.*stop commanded$"):
+            robot.step(np.array([1.0, 0.0]), 0.3)
+        assert robot.floor.commands[-1] == ("stop", 0)
+    elif way_out == "lost link":
+        robot.transport.ros.is_connected = False  # the stop cannot get through either
+        with pytest.raises(RobotError, match="lost connection.*; stop command failed"):
+            robot.step(np.array([1.0, 0.0]), 0.3)
+        robot.transport.ros.is_connected = True  # the link is back: close stops the robot
+    robot.close()
+    assert robot.floor.commands[-1] == ("stop", 0)

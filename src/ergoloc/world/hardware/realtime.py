@@ -208,6 +208,8 @@ class RealtimeRobot:
             return fn(*args)
         except (RobotError, ImportError):
             raise
+        except ValueError as err:  # the transport refused what it was given
+            self._fail(f"rejected {what} ({err})")
         except Exception as err:  # any transport failure stops the robot
             self._fail(f"lost connection ({what}: {type(err).__name__}: {err})")
 

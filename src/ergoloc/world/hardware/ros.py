@@ -33,11 +33,12 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Mapping
 
 import numpy as np
 
 from ergoloc.world.hardware.realtime import RealtimeRobot
-from ergoloc.world.hardware.safety import as_safety_config
+from ergoloc.world.hardware.safety import SafetyConfig, as_safety_config
 
 POSE_TYPES = {
     "nav_msgs/Odometry": ("pose", "pose", "position"),
@@ -285,7 +286,7 @@ class RosRobot(RealtimeRobot):
         u_max: float = 1.0,
         max_speed: float = 0.5,
         command_mode: str = "integrate",
-        safety=None,
+        safety: SafetyConfig | Mapping | None = None,
         poll_hz: float = 100.0,
         clock=None,
         alpha: float = 0.5,

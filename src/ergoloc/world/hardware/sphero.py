@@ -39,11 +39,12 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
 from ergoloc.world.hardware.realtime import RealtimeRobot
+from ergoloc.world.hardware.safety import SafetyConfig
 from ergoloc.world.physics.drive import heading_speed
 
 SPHERO_SPEED_UNITS = 255
@@ -249,7 +250,7 @@ class SpheroRobot(RealtimeRobot):
         u_max: float = 1.0,
         max_speed: float = 0.5,
         command_mode: str = "integrate",
-        safety=None,
+        safety: SafetyConfig | Mapping | None = None,
         poll_hz: float = 100.0,
         clock=None,
         alpha: float = 0.5,
