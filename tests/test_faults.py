@@ -56,6 +56,7 @@ def test_no_fault_and_zero_dropout_leave_results_unchanged():
     zero = explore(with_faults(dropout=0.0), seed=2, duration=3.0, learner="kernel")
     np.testing.assert_array_equal(plain.sample_positions, zero.sample_positions)
     np.testing.assert_array_equal(plain.readings, zero.readings)
+    assert plain.metrics.keys() == zero.metrics.keys() and "faults" not in plain.metrics
 
 
 def test_dropout_loses_samples_in_stage_1_repeatably():
@@ -66,6 +67,7 @@ def test_dropout_loses_samples_in_stage_1_repeatably():
     assert 30 <= a.readings.size <= 90  # of 100 samples, about 60 kept
     assert np.all(np.isin(np.round(a.sample_t * 20), np.arange(1, 101)))
     assert a.true_contact.size == a.readings.size
+    assert a.metrics["faults"] == {"dropout": 0.4, "tracker_outages": []}
 
 
 def test_dropout_loses_samples_in_stage_2(paper_model):

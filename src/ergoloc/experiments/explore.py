@@ -42,6 +42,7 @@ from ergoloc.experiments.robots import (
     contact_margin,
     ground_truth,
     physics_record,
+    run_conditions,
     write_physics_animation,
 )
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
@@ -88,6 +89,9 @@ class ExploreResult:
         of the scores is the objects grown by it.
     physics : dict or None
         The physics record of a MuJoCo run (for its animation).
+    conditions : dict
+        How the run ran, for its metrics (see
+        :func:`~ergoloc.experiments.robots.run_conditions`).
     metrics : dict
     """
 
@@ -104,6 +108,7 @@ class ExploreResult:
     frames: list = field(default_factory=list)
     contact_margin: float = 0.0
     physics: dict | None = None
+    conditions: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)
 
 
@@ -130,6 +135,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         true_contact, objects = ground_truth(stepper.robot, scenario, "explore", positions)
         margin = contact_margin(stepper.robot)
         physics = physics_record(stepper.robot, scenario.environment())
+        conditions = run_conditions(stepper.robot, scenario, dry_run)
     finally:
         stepper.close()
     model = stepper.frozen_model()
@@ -139,7 +145,8 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         scenario=scenario, controller=controller, learner=stepper.learner, seed=int(seed),
         sample_t=stepper.sample_t, sample_positions=positions, readings=stepper.readings,
         true_contact=true_contact, estimator=stepper.estimator, model=model,
-        frames=_thin(stepper.frames), contact_margin=margin, physics=physics)
+        frames=_thin(stepper.frames), contact_margin=margin, physics=physics,
+        conditions=conditions)
     result.metrics = _explore_metrics(result, objects, wall, stepper.duration)
     return result
 
@@ -189,6 +196,7 @@ def _explore_metrics(result: ExploreResult, objects: np.ndarray, wall: float,
         "contact_margin": result.contact_margin,
         **({} if result.physics is None else
            {"min_clearance": result.physics["min_clearance"]}),
+        **result.conditions,
         "sim_time_s": float(duration),
         "wall_time_s": float(wall),
     }

@@ -30,7 +30,7 @@ import numpy as np
 
 from ergoloc.experiments.localize_stepper import LocalizeStepper
 from ergoloc.experiments.metrics import SUCCESS_TOLERANCE, pose_errors, time_to_converge
-from ergoloc.experiments.robots import physics_record, write_physics_animation
+from ergoloc.experiments.robots import physics_record, run_conditions, write_physics_animation
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.localization import ParticleFilter
@@ -67,6 +67,9 @@ class LocalizeResult:
         ``t``, ``eid`` grid and ``particles`` (drawn belief) for figures.
     physics : dict or None
         The physics record of a MuJoCo run (for its animation).
+    conditions : dict
+        How the run ran, for its metrics (see
+        :func:`~ergoloc.experiments.robots.run_conditions`).
     metrics : dict
     """
 
@@ -83,6 +86,7 @@ class LocalizeResult:
     readings: np.ndarray
     frames: list = field(default_factory=list)
     physics: dict | None = None
+    conditions: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)
 
     @property
@@ -112,6 +116,7 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
     try:
         stepper.run(progress)
         physics = physics_record(stepper.robot, scenario.moved_environment())
+        conditions = run_conditions(stepper.robot, scenario, dry_run)
     finally:
         stepper.close()
     wall = time.perf_counter() - wall_start
@@ -122,7 +127,8 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
         t=np.asarray(stepper.times), estimates=np.asarray(stepper.estimates).reshape(-1, 3),
         ess=np.asarray(stepper.ess), positions=np.asarray(stepper.positions).reshape(-1, 2),
         sample_t=stepper.sample_t, sample_positions=stepper.sample_positions,
-        readings=stepper.readings, frames=stepper.frames, physics=physics)
+        readings=stepper.readings, frames=stepper.frames, physics=physics,
+        conditions=conditions)
     result.metrics = _localize_metrics(result, stepper.pf, stepper.n_particles, wall,
                                        stepper.duration)
     return result
@@ -175,6 +181,7 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
         "final_ess": float(pf.ess),
         **({} if result.physics is None else
            {"min_clearance": result.physics["min_clearance"]}),
+        **result.conditions,
         "sim_time_s": float(duration),
         "wall_time_s": float(wall),
     }

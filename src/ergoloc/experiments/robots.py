@@ -191,6 +191,29 @@ def contact_margin(robot) -> float:
     return float(body.radius) / float(robot.length_scale)
 
 
+def run_conditions(robot, scenario: Scenario, dry_run: bool = False) -> dict:
+    """What a run's metrics add about how it ran: hardware, dry run, injected faults.
+
+    Returns
+    -------
+    dict
+        Empty for a simulated run without faults (its metrics stay as they
+        were); else ``backend`` and ``dry_run`` for a hardware robot,
+        ``faults`` (the ``[faults]`` table) when any is configured, and
+        ``pose_holds``, how often a stale pose stopped the robot.
+    """
+    backend = scenario.robot.backend
+    out: dict = {}
+    if backend in HARDWARE_BACKENDS:
+        out.update(backend=backend, dry_run=bool(dry_run))
+    if scenario.faults.any:
+        out["faults"] = scenario.faults.model_dump()
+    hold = getattr(robot, "hold", None)
+    if out and hold is not None:
+        out["pose_holds"] = int(hold.holds)
+    return out
+
+
 #: Most frames of the physics animation of a run.
 PHYSICS_FRAMES = 150
 

@@ -1,0 +1,88 @@
+"""A one-hour simulated stage-2 run: memory, numerical health and time per step over time.
+
+paper-2d (kinematic robot, 20 Hz overlap sensor, 1000 particles, ergodic
+controller) localizes for ``DURATION`` simulated seconds with a model from a
+60 s stage-1 run (SVM, seed 0); the run is stepped by hand so that every
+simulated minute records:
+
+- ``rss_mb``: the process's resident memory (``/proc/self/statm``);
+- ``step_ms_median``: the median wall time of the minute's control steps;
+- ``history_size``: distinct readings in the filter's compact history;
+- ``finite``: whether the estimate, covariance and weights are all finite.
+
+Summary: ``rss_growth_mb`` (last minute less the first), ``step_ms_ratio``
+(median step time of the last ten minutes over that of minutes 2-11, the
+first minute excluded as the filter converges), ``nan_free`` and the final
+errors.  Flat means a growth of a few MB and a ratio near 1.
+
+Run: ``python benchmarks/bench_long_run.py [SECONDS]`` (default 3600; prints
+one JSON object).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+import numpy as np
+
+from ergoloc.experiments.explore import explore
+from ergoloc.experiments.localize_stepper import LocalizeStepper
+from ergoloc.experiments.metrics import pose_errors
+from ergoloc.experiments.scenario import load_scenario
+
+DURATION = 3600.0
+MINUTE = 60.0
+
+
+def rss_mb() -> float:
+    """Resident memory of this process (MB)."""
+    with open("/proc/self/statm") as fh:
+        pages = int(fh.read().split()[1])
+    return pages * 4096 / 2**20
+
+
+def finite(stepper: LocalizeStepper) -> bool:
+    """Whether the filter's estimate, covariance and weights are finite."""
+    return bool(np.all(np.isfinite(stepper.estimate)) and np.all(np.isfinite(stepper.covariance))
+                and np.all(np.isfinite(stepper.pf.weights)))
+
+
+def long_run(duration: float) -> dict:
+    scenario = load_scenario("paper-2d")
+    model = explore(scenario, seed=0, duration=60.0).model
+    stepper = LocalizeStepper(scenario, model, seed=0, duration=duration)
+    minutes, step_times = [], []
+    stepper.reset()
+    start = time.perf_counter()
+    while not stepper.done:
+        t0 = time.perf_counter()
+        stepper.step(stepper.control())
+        step_times.append(time.perf_counter() - t0)
+        if stepper.obs.t >= MINUTE * (len(minutes) + 1) - 1e-9 or stepper.done:
+            trans, rot = pose_errors(stepper.estimate, scenario.localize.theta)
+            minutes.append({"t": round(stepper.obs.t, 6), "rss_mb": rss_mb(),
+                            "step_ms_median": 1e3 * float(np.median(step_times)),
+                            "history_size": len(stepper.pf.history), "finite": finite(stepper),
+                            "translation_error": float(trans), "rotation_error": float(rot)})
+            step_times = []
+    stepper.close()
+    return summary(minutes, time.perf_counter() - start)
+
+
+def summary(minutes: list[dict], wall: float) -> dict:
+    steps = [m["step_ms_median"] for m in minutes]
+    early, late = steps[1:11] or steps, steps[-10:]
+    last = minutes[-1]
+    return {"scenario": "paper-2d", "duration_s": last["t"], "wall_time_s": wall,
+            "rss_growth_mb": last["rss_mb"] - minutes[0]["rss_mb"],
+            "step_ms_early": float(np.median(early)), "step_ms_late": float(np.median(late)),
+            "step_ms_ratio": float(np.median(late) / np.median(early)),
+            "nan_free": all(m["finite"] for m in minutes),
+            "final_translation_error": last["translation_error"],
+            "final_rotation_error": last["rotation_error"], "minutes": minutes}
+
+
+if __name__ == "__main__":
+    print(json.dumps(long_run(float(sys.argv[1]) if len(sys.argv) > 1 else DURATION), indent=1))
