@@ -31,7 +31,8 @@ def hardware_data(backend: str) -> dict:
                else {"host": "127.0.0.1", "port": 9})
     data["name"] = f"{backend}-floor"
     data["robot"].update(backend=backend, options={**options, "max_speed": 0.4})
-    data["sensor"].update(mode="collision", false_positive=0.0, false_negative=0.0)
+    data["sensor"].update(mode="collision", false_positive=0.0, false_negative=0.0,
+                          min_travel=0.0)  # every sample reported: counts are exact
     data["explore"]["learner"] = "kernel"
     data["localize"]["particles"] = 200
     return data

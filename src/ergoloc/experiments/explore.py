@@ -136,6 +136,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         margin = contact_margin(stepper.robot)
         physics = physics_record(stepper.robot, scenario.environment())
         conditions = run_conditions(stepper.robot, scenario, dry_run)
+        motion = stepper.motion_metrics()
     finally:
         stepper.close()
     model = stepper.frozen_model()
@@ -147,7 +148,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         true_contact=true_contact, estimator=stepper.estimator, model=model,
         frames=_thin(stepper.frames), contact_margin=margin, physics=physics,
         conditions=conditions)
-    result.metrics = _explore_metrics(result, objects, wall, stepper.duration)
+    result.metrics = {**_explore_metrics(result, objects, wall, stepper.duration), **motion}
     return result
 
 

@@ -117,6 +117,7 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
         stepper.run(progress)
         physics = physics_record(stepper.robot, scenario.moved_environment())
         conditions = run_conditions(stepper.robot, scenario, dry_run)
+        motion = stepper.motion_metrics()
     finally:
         stepper.close()
     wall = time.perf_counter() - wall_start
@@ -129,8 +130,8 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
         sample_t=stepper.sample_t, sample_positions=stepper.sample_positions,
         readings=stepper.readings, frames=stepper.frames, physics=physics,
         conditions=conditions)
-    result.metrics = _localize_metrics(result, stepper.pf, stepper.n_particles, wall,
-                                       stepper.duration)
+    result.metrics = {**_localize_metrics(result, stepper.pf, stepper.n_particles, wall,
+                                          stepper.duration), **motion}
     return result
 
 

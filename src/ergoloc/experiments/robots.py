@@ -18,6 +18,8 @@
   :mod:`ergoloc.world.hardware.fakes` on a simulated clock instead, and
   need neither extra.
 
+With ``[sensor] mode = "collision"`` the robot is wrapped in
+:class:`~ergoloc.world.escape.EscapingRobot`, which backs away from a stall.
 With ``[faults] dropout > 0`` a simulated robot is wrapped in
 :class:`~ergoloc.world.faults.DropoutRobot`, which loses samples.  With
 ``[sensor] min_travel > 0`` any robot is wrapped in
@@ -41,6 +43,7 @@ import numpy as np
 
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.names import HARDWARE_BACKENDS
+from ergoloc.world.escape import EscapingRobot
 from ergoloc.world.faults import DropoutRobot
 from ergoloc.world.travel_gate import TravelGatedRobot
 
@@ -133,6 +136,8 @@ def make_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generator,
     check_dry_run(scenario, dry_run)
     check_backend(scenario.robot.backend, dry_run)
     robot = _backend_robot(scenario, stage, sensor_rng, robot_rng, dry_run)
+    if scenario.sensor.mode == "collision":
+        robot = EscapingRobot(robot, float(np.max(scenario.robot.u_max)))
     dropout = scenario.faults.dropout
     if dropout > 0:
         if faults_rng is None:
