@@ -57,7 +57,8 @@ def test_dry_run_of_both_stages_from_the_command_line(tmp_path, backend):
     metrics = json.loads((explore_out / "metrics.json").read_text())
     assert metrics["samples"] == 80 and metrics["contact_margin"] == (
         0.0365 if backend == "sphero" else 0.0)
-    assert (metrics["backend"], metrics["dry_run"], metrics["pose_holds"]) == (backend, True, 0)
+    assert (metrics["backend"], metrics["dry_run"], metrics["pose_holds"],
+            metrics["late_step_stops"]) == (backend, True, 0, 0)
     assert {"model.npz", "trajectory.csv", "likelihood.png"} <= {
         p.name for p in explore_out.iterdir()}
     result = runner.invoke(app, ["localize", "--scenario", str(path), "--model",

@@ -143,15 +143,16 @@ def test_watchdog_stops_a_robot_whose_command_call_hangs():
     assert transport.received[-1] == "stop" and not transport.v.any()
 
 
-def test_watchdog_stops_a_robot_whose_loop_stops_stepping():
+def test_watchdog_stops_a_robot_whose_next_step_is_late():
     robot, transport, clock = driving(safety={"step_timeout": 0.3})
     released = threading.Event()
     transport.stop = _stop_and_release(transport.stop, released)
-    clock.advance(0.5)  # the loop hangs between two steps
+    clock.advance(0.5)  # the loop computes (or hangs) between two steps
     assert released.wait(10.0), "the watchdog never stopped the robot"
     assert transport.received[-1] == "stop" and not transport.v.any()
-    with pytest.raises(RobotError, match="no new step within step_timeout=0.3 s"):
-        robot.step(np.array([1.0, 0.0]), 0.1)
+    assert robot.step_watchdog.pauses == 1
+    robot.step(np.array([1.0, 0.0]), 0.1)  # the next step drives again
+    assert transport.received[-1] == "velocity" and transport.v[0] > 0
 
 
 def test_unreachable_robot_is_one_line():

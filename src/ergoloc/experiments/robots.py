@@ -203,14 +203,18 @@ def run_conditions(robot, scenario: Scenario, dry_run: bool = False) -> dict:
     -------
     dict
         Empty for a simulated run without faults (its metrics stay as they
-        were); else ``backend`` and ``dry_run`` for a hardware robot,
-        ``faults`` (the ``[faults]`` table) when any is configured, and
-        ``pose_holds``, how often a stale pose stopped the robot.
+        were); else ``backend``, ``dry_run`` and ``late_step_stops`` (how
+        often the next step came too late and the watchdog stopped the
+        robot) for a hardware robot, ``faults`` (the ``[faults]`` table)
+        when any is configured, and ``pose_holds``, how often a stale pose
+        stopped the robot.
     """
     backend = scenario.robot.backend
     out: dict = {}
     if backend in HARDWARE_BACKENDS:
-        out.update(backend=backend, dry_run=bool(dry_run))
+        watchdog = getattr(robot, "step_watchdog", None)
+        out.update(backend=backend, dry_run=bool(dry_run),
+                   late_step_stops=0 if watchdog is None else int(watchdog.pauses))
     if scenario.faults.any:
         out["faults"] = scenario.faults.model_dump()
     hold = getattr(robot, "hold", None)

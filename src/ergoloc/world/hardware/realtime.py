@@ -23,8 +23,10 @@ a :class:`Transport` (a Sphero over Bluetooth, a ROS robot over rosbridge):
   ``KeyboardInterrupt``, a ``SystemExit`` from ``SIGTERM`` -- commands a stop
   before it propagates, and a watchdog thread
   (:class:`~ergoloc.world.hardware.safety.StepWatchdog`) stops the robot
-  when a step or the loop between two steps overruns ``step_timeout``, also
-  while a transport call hangs.
+  when a step overruns ``step_timeout``, also while a transport call hangs
+  (the step then raises), and when the next step does not come within
+  ``step_timeout`` of the previous one (the next step drives again; such
+  pauses are counted in ``step_watchdog.pauses``).
 - A robot that cannot be reached at reset raises a one-line
   :class:`~ergoloc.world.robot.RobotError` ``"<name>: cannot reach the robot
   (...)"``.
@@ -412,8 +414,7 @@ class RealtimeRobot:
                 f"timeout: step overran its {duration} s by {now - t_end:.3f} s "
                 f"(step_timeout={timeout} s)"
             )
-        self.step_watchdog.arm(now + timeout, f"timeout: no new step within step_timeout="
-                                              f"{timeout} s of the previous one")
+        self.step_watchdog.arm(now + timeout, "late step", fatal=False)
         p = self.filter.position.copy()
         return Observation(
             t=now - self._t0,

@@ -12,13 +12,14 @@ step or a run, and raise :class:`ergoloc.world.robot.RobotError` when
   ``geofence_margin``,
 - a step overruns: :class:`StepWatchdog`, a thread of its own, stops the
   robot when a step has not ended ``step_timeout`` seconds after its
-  requested duration (a transport call that hangs), or when no new step
-  follows the previous one within ``step_timeout`` (a loop that hangs),
+  requested duration (a transport call that hangs),
 - no first pose arrives within ``connect_timeout`` seconds of a reset.
 
 A rejected command (a control beyond its bound), an exception of the loop,
 a ``KeyboardInterrupt`` or a ``SIGTERM`` (turned into ``SystemExit`` by
-:func:`exit_on_terminate`) also stop the robot before they propagate.
+:func:`exit_on_terminate`) also stop the robot before they propagate.  When
+no new step follows the previous one within ``step_timeout`` (the loop
+computes, or hangs) the watchdog stops the robot until the next step.
 
 Times come from a :class:`Clock` (``monotonic()`` and ``sleep()``), so tests
 drive the rules with a fake clock.  :func:`stop_and_raise` is the single way
@@ -187,11 +188,14 @@ def stop_and_raise(name: str, reason: str, stop: Callable[[], None]) -> NoReturn
 class StepWatchdog:
     """A thread that stops the robot when a deadline on the clock passes.
 
-    The loop arms it with a deadline (the end of a step plus the step
-    timeout); if the clock passes the deadline before the loop arms it again
-    or disarms it -- a transport call hangs, or the loop stops calling --
-    the watchdog calls ``stop`` from its own thread and remembers why.  The
-    loop raises on its next look (:attr:`fired`).
+    The loop arms it with a deadline; if the clock passes the deadline before
+    the loop arms it again or disarms it, the watchdog calls ``stop`` from its
+    own thread.  A *fatal* deadline (the end of a step plus the step timeout:
+    a transport call hangs) is remembered as :attr:`fired`, on which the loop
+    raises at its next look.  A deadline that is not fatal (the next step is
+    late: the loop computes for longer than the step timeout between two
+    steps) only stops the robot until the next step commands it again; such
+    stops are counted in :attr:`pauses`.
 
     Parameters
     ----------
@@ -212,14 +216,17 @@ class StepWatchdog:
         self._lock = threading.Lock()
         self._deadline = math.inf
         self._reason = ""
+        self._fatal = True
         self.fired: str | None = None
+        self.pauses = 0
         self._closed = threading.Event()
         self._thread: threading.Thread | None = None
 
     def start(self) -> None:
-        """Start the thread (idempotent); forget an earlier firing."""
+        """Start the thread (idempotent); forget an earlier firing and the pauses."""
         with self._lock:
             self.fired = None
+            self.pauses = 0
             self._deadline = math.inf
         if self._thread is None or not self._thread.is_alive():
             self._closed.clear()
@@ -227,11 +234,12 @@ class StepWatchdog:
                                             daemon=True)
             self._thread.start()
 
-    def arm(self, deadline: float, reason: str) -> None:
-        """Stop the robot with ``reason`` unless re-armed before ``deadline`` (clock s)."""
+    def arm(self, deadline: float, reason: str, fatal: bool = True) -> None:
+        """Stop the robot (for ``reason``) unless re-armed before ``deadline`` (clock s)."""
         with self._lock:
             self._deadline = float(deadline)
             self._reason = reason
+            self._fatal = bool(fatal)
 
     def disarm(self) -> None:
         """No deadline until the next :meth:`arm`."""
@@ -252,18 +260,21 @@ class StepWatchdog:
                 due = self.clock.monotonic() > self._deadline
                 if due:
                     self._deadline = math.inf
-                    reason = self._reason
+                    reason, fatal = self._reason, self._fatal
             if due:
-                self._fire(reason)
+                self._fire(reason, fatal)
 
-    def _fire(self, reason: str) -> None:
+    def _fire(self, reason: str, fatal: bool) -> None:
         try:
             self._stop()
             outcome = "stop commanded"
         except Exception as err:  # any transport failure is reported
             outcome = f"stop command failed ({type(err).__name__}: {err})"
         with self._lock:
-            self.fired = f"{reason}; {outcome} by the watchdog"
+            if fatal:
+                self.fired = f"{reason}; {outcome} by the watchdog"
+            else:
+                self.pauses += 1
 
 
 @contextlib.contextmanager
