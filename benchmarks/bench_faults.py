@@ -8,7 +8,8 @@ layout's particle filter; each layout's seed is its trial seed.  A layout
 is localized when the final estimate is within 0.05 and 0.1 rad of the
 true pose.  Target: at least 90 % localized.
 
-Run: ``python benchmarks/bench_faults.py [LAYOUTS]`` (prints one JSON object).
+Run: ``python benchmarks/bench_faults.py [LAYOUTS]`` (prints one JSON object, and
+each layout's record to stderr as it goes).
 """
 
 from __future__ import annotations
@@ -44,7 +45,10 @@ def layout_run(seed: int) -> dict:
 
 def main(layouts: int = 20) -> dict:
     start = time.perf_counter()
-    runs = [layout_run(FIRST_SEED + i) for i in range(layouts)]
+    runs = []
+    for i in range(layouts):
+        runs.append(layout_run(FIRST_SEED + i))
+        print(json.dumps(runs[-1]), file=sys.stderr, flush=True)  # progress
     localized = sum(r["success"] for r in runs)
     return {"layouts": layouts, "faults": FAULTS, "false_positive": 0.05,
             "false_negative": 0.2, "duration_s": DURATION, "localized": localized,

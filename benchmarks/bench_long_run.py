@@ -16,7 +16,7 @@ first minute excluded as the filter converges), ``nan_free`` and the final
 errors.  Flat means a growth of a few MB and a ratio near 1.
 
 Run: ``python benchmarks/bench_long_run.py [SECONDS]`` (default 3600; prints
-one JSON object).
+one JSON object, and each minute's record to stderr as it goes).
 """
 
 from __future__ import annotations
@@ -66,6 +66,7 @@ def long_run(duration: float) -> dict:
                             "step_ms_median": 1e3 * float(np.median(step_times)),
                             "history_size": len(stepper.pf.history), "finite": finite(stepper),
                             "translation_error": float(trans), "rotation_error": float(rot)})
+            print(json.dumps(minutes[-1]), file=sys.stderr, flush=True)  # progress
             step_times = []
     stepper.close()
     return summary(minutes, time.perf_counter() - start)
