@@ -6,7 +6,10 @@ controller) localizes for ``DURATION`` simulated seconds with a model from a
 simulated minute records:
 
 - ``rss_mb``: the process's resident memory (``/proc/self/statm``);
-- ``step_ms_median``: the median wall time of the minute's control steps;
+- ``step_ms_median``: the median CPU time (``time.process_time``, all
+  threads) of the minute's control steps, which, unlike wall time, does not
+  depend on what else the machine runs; ``step_wall_ms_median`` the wall
+  time;
 - ``history_size``: distinct readings in the filter's compact history;
 - ``finite``: whether the estimate, covariance and weights are all finite.
 
@@ -53,21 +56,23 @@ def long_run(duration: float) -> dict:
     scenario = load_scenario("paper-2d")
     model = explore(scenario, seed=0, duration=60.0).model
     stepper = LocalizeStepper(scenario, model, seed=0, duration=duration)
-    minutes, step_times = [], []
+    minutes, step_times, step_walls = [], [], []
     stepper.reset()
     start = time.perf_counter()
     while not stepper.done:
-        t0 = time.perf_counter()
+        t0, w0 = time.process_time(), time.perf_counter()
         stepper.step(stepper.control())
-        step_times.append(time.perf_counter() - t0)
+        step_times.append(time.process_time() - t0)
+        step_walls.append(time.perf_counter() - w0)
         if stepper.obs.t >= MINUTE * (len(minutes) + 1) - 1e-9 or stepper.done:
             trans, rot = pose_errors(stepper.estimate, scenario.localize.theta)
             minutes.append({"t": round(stepper.obs.t, 6), "rss_mb": rss_mb(),
                             "step_ms_median": 1e3 * float(np.median(step_times)),
+                            "step_wall_ms_median": 1e3 * float(np.median(step_walls)),
                             "history_size": len(stepper.pf.history), "finite": finite(stepper),
                             "translation_error": float(trans), "rotation_error": float(rot)})
             print(json.dumps(minutes[-1]), file=sys.stderr, flush=True)  # progress
-            step_times = []
+            step_times, step_walls = [], []
     stepper.close()
     return summary(minutes, time.perf_counter() - start)
 
