@@ -8,15 +8,16 @@ simulated minute records:
 - ``rss_mb``: the process's resident memory (``/proc/self/statm``);
 - ``step_ms_median``: the median CPU time (``time.process_time``, all
   threads) of the minute's control steps, which, unlike wall time, does not
-  depend on what else the machine runs; ``step_wall_ms_median`` the wall
-  time;
+  depend on what else the machine runs; ``step_ms_mean`` its mean (which
+  includes the periodic global searches and information densities);
+  ``step_wall_ms_median`` the wall time;
 - ``history_size``: distinct readings in the filter's compact history;
 - ``finite``: whether the estimate, covariance and weights are all finite.
 
 Summary: ``rss_growth_mb`` (last minute less the first), ``step_ms_ratio``
 (median step time of the last ten minutes over that of minutes 2-11, the
-first minute excluded as the filter converges), ``nan_free`` and the final
-errors.  Flat means a growth of a few MB and a ratio near 1.
+first minute excluded as the filter converges), ``step_ms_mean_ratio`` (the
+same of the means), ``nan_free`` and the final errors.  Flat means a growth of a few MB and a ratio near 1.
 
 Run: ``python benchmarks/bench_long_run.py [SECONDS]`` (default 3600; prints
 one JSON object, and each minute's record to stderr as it goes).
@@ -68,6 +69,7 @@ def long_run(duration: float) -> dict:
             trans, rot = pose_errors(stepper.estimate, scenario.localize.theta)
             minutes.append({"t": round(stepper.obs.t, 6), "rss_mb": rss_mb(),
                             "step_ms_median": 1e3 * float(np.median(step_times)),
+                            "step_ms_mean": 1e3 * float(np.mean(step_times)),
                             "step_wall_ms_median": 1e3 * float(np.median(step_walls)),
                             "history_size": len(stepper.pf.history), "finite": finite(stepper),
                             "translation_error": float(trans), "rotation_error": float(rot)})
@@ -77,14 +79,20 @@ def long_run(duration: float) -> dict:
     return summary(minutes, time.perf_counter() - start)
 
 
+def _early_late(minutes: list[dict], key: str) -> tuple[float, float]:
+    values = [m[key] for m in minutes]
+    return float(np.median(values[1:11] or values)), float(np.median(values[-10:]))
+
+
 def summary(minutes: list[dict], wall: float) -> dict:
-    steps = [m["step_ms_median"] for m in minutes]
-    early, late = steps[1:11] or steps, steps[-10:]
+    early, late = _early_late(minutes, "step_ms_median")
+    early_mean, late_mean = _early_late(minutes, "step_ms_mean")
     last = minutes[-1]
     return {"scenario": "paper-2d", "duration_s": last["t"], "wall_time_s": wall,
             "rss_growth_mb": last["rss_mb"] - minutes[0]["rss_mb"],
-            "step_ms_early": float(np.median(early)), "step_ms_late": float(np.median(late)),
-            "step_ms_ratio": float(np.median(late) / np.median(early)),
+            "step_ms_early": early, "step_ms_late": late, "step_ms_ratio": late / early,
+            "step_ms_mean_early": early_mean, "step_ms_mean_late": late_mean,
+            "step_ms_mean_ratio": late_mean / early_mean,
             "nan_free": all(m["finite"] for m in minutes),
             "final_translation_error": last["translation_error"],
             "final_rotation_error": last["rotation_error"], "minutes": minutes}
