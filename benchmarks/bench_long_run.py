@@ -17,7 +17,10 @@ simulated minute records:
 Summary: ``rss_growth_mb`` (last minute less the first), ``step_ms_ratio``
 (median step time of the last ten minutes over that of minutes 2-11, the
 first minute excluded as the filter converges), ``step_ms_mean_ratio`` (the
-same of the means), ``nan_free`` and the final errors.  Flat means a growth of a few MB and a ratio near 1.
+same of the means), ``nan_free`` and the final errors.  Flat means ratios
+near 1 and a memory growth no larger than the run's own per-step records
+(estimates and samples, kept for its output files: about 0.6 MB a minute at
+20 Hz).
 
 Run: ``python benchmarks/bench_long_run.py [SECONDS]`` (default 3600; prints
 one JSON object, and each minute's record to stderr as it goes).
