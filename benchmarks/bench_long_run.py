@@ -22,8 +22,10 @@ near 1 and a memory growth no larger than the run's own per-step records
 (estimates and samples, kept for its output files: about 0.6 MB a minute at
 20 Hz).
 
-Run: ``python benchmarks/bench_long_run.py [SECONDS]`` (default 3600; prints
-one JSON object, and each minute's record to stderr as it goes).
+Run: ``OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/bench_long_run.py
+[SECONDS]`` (default 3600; prints one JSON object, and each minute's record to
+stderr as it goes).  On one thread the CPU time of a step is not inflated by
+threads that wait for a busy machine.
 """
 
 from __future__ import annotations
