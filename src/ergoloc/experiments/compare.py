@@ -40,7 +40,7 @@ from ergoloc.experiments.metrics import (
     paired_tests,
     wilson_interval,
 )
-from ergoloc.experiments.robots import check_backend
+from ergoloc.experiments.robots import check_backend, check_simulated
 from ergoloc.experiments.rundir import run_directory, write_json
 from ergoloc.experiments.scenario import load_scenario
 from ergoloc.experiments.trials import STAGES, run_trial
@@ -92,6 +92,7 @@ def compare(scenario, *, seeds: int, stage: str = "both",
     loaded = load_scenario(scenario)
     if stage != "explore":
         loaded.require_localize()
+    check_simulated(loaded, "compare")
     check_backend(loaded.robot.backend)
     if loaded.localize is not None:
         loaded = loaded.with_overrides(localize_duration=localize_duration, particles=particles)

@@ -29,6 +29,7 @@ from ergoloc.grids import grid_points
 from ergoloc.localization import ContactLikelihood, ParticleFilter, expected_information_grid
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.models import GridModel
+from ergoloc.names import HARDWARE_BACKENDS
 from ergoloc.world.robot import Observation
 
 #: Particles drawn as transparent objects in figures, per frame.
@@ -58,6 +59,9 @@ class LocalizeStepper(StageStepper):
     particles : int, optional
         Default ``localize.particles``.
     controller : {"ergodic", "eer", "random", "lawnmower"}
+    dry_run : bool
+        Run a hardware backend against its stand-ins
+        (:func:`~ergoloc.experiments.robots.make_robot`).
 
     Attributes
     ----------
@@ -79,7 +83,7 @@ class LocalizeStepper(StageStepper):
 
     def __init__(self, scenario: Scenario, model: GridModel, *, seed: int = 0,
                  duration: float | None = None, particles: int | None = None,
-                 controller: str = "ergodic"):
+                 controller: str = "ergodic", dry_run: bool = False):
         loc = scenario.require_localize()
         if model.dim != 2:
             raise ValueError(f"model: localization needs a 2-D model, got {model.dim}-D")
@@ -99,7 +103,9 @@ class LocalizeStepper(StageStepper):
                                  settings=loc.filter_settings())
         self.controller = InformedController(controller, scenario.dynamics(), self._lower,
                                              self._upper, self.dt, streams["controller"])
-        self.robot = make_robot(scenario, "localize", streams["sensor"], streams["robot"])
+        self.robot = make_robot(scenario, "localize", streams["sensor"], streams["robot"],
+                                streams["faults"], dry_run=dry_run)
+        self.hardware = scenario.robot.backend in HARDWARE_BACKENDS
         self._solid_depth = solid_depth(scenario, self.robot)
         self._eid_points = grid_points(self._lower, self._upper, (loc.eid_grid,) * 2)
         self._draw_rng = np.random.default_rng(streams["eid"].integers(2**63))

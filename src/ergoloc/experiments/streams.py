@@ -17,7 +17,7 @@ import numpy as np
 from ergoloc.validation import check_integer
 
 #: Names of the streams of a trial, in spawn order (append only: order fixes the streams).
-STREAMS = ("sensor", "controller", "learner", "filter", "eid", "robot")
+STREAMS = ("sensor", "controller", "learner", "filter", "eid", "robot", "faults")
 
 
 def trial_streams(seed: int, stage: str) -> dict[str, np.random.Generator]:

@@ -33,11 +33,12 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Mapping
 
 import numpy as np
 
 from ergoloc.world.hardware.realtime import RealtimeRobot
-from ergoloc.world.hardware.safety import as_safety_config
+from ergoloc.world.hardware.safety import SafetyConfig, as_safety_config
 
 POSE_TYPES = {
     "nav_msgs/Odometry": ("pose", "pose", "position"),
@@ -266,8 +267,11 @@ class RosRobot(RealtimeRobot):
 
     Parameters
     ----------
-    rate_hz, u_max, command_mode, safety, poll_hz, clock, alpha, beta :
+    rate_hz, u_max, command_mode, safety, poll_hz, clock, alpha, beta, geofence :
         See :class:`~ergoloc.world.hardware.realtime.RealtimeRobot`.
+    body_radius : float
+        Distance (m, >= 0) from the tracked point to an object the robot
+        touches (a bumper at the tracked point: 0 m); the contact margin stage 1 is scored with.
     max_speed : float
         Top commanded speed (m/s).
     host, port, cmd_topic, pose_topic, collision_topic, pose_type,
@@ -282,11 +286,13 @@ class RosRobot(RealtimeRobot):
         u_max: float = 1.0,
         max_speed: float = 0.5,
         command_mode: str = "integrate",
-        safety=None,
+        safety: SafetyConfig | Mapping | None = None,
         poll_hz: float = 100.0,
         clock=None,
         alpha: float = 0.5,
         beta: float | None = None,
+        geofence=None,
+        body_radius: float = 0.0,
         host: str = "localhost",
         port: int = 9090,
         cmd_topic: str = "/cmd_vel",
@@ -329,4 +335,6 @@ class RosRobot(RealtimeRobot):
             clock=clock,
             alpha=alpha,
             beta=beta,
+            geofence=geofence,
+            contact_margin=body_radius / length_scale,
         )

@@ -39,11 +39,12 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
 from ergoloc.world.hardware.realtime import RealtimeRobot
+from ergoloc.world.hardware.safety import SafetyConfig
 from ergoloc.world.physics.drive import heading_speed
 
 SPHERO_SPEED_UNITS = 255
@@ -230,8 +231,11 @@ class SpheroRobot(RealtimeRobot):
     ----------
     x0 : array_like, shape (2,)
         Start position (domain units).
-    rate_hz, u_max, command_mode, safety, poll_hz, clock, alpha, beta :
+    rate_hz, u_max, command_mode, safety, poll_hz, clock, alpha, beta, geofence :
         See :class:`~ergoloc.world.hardware.realtime.RealtimeRobot`.
+    body_radius : float
+        Distance (m, >= 0) from the tracked point to an object the robot
+        touches (SPRK+: 0.0365 m); the contact margin stage 1 is scored with.
     max_speed : float
         Top commanded speed (m/s), at most ``top_speed``.
     api, toy_name, scan_timeout, aim, top_speed, length_scale, pose_source,
@@ -246,11 +250,13 @@ class SpheroRobot(RealtimeRobot):
         u_max: float = 1.0,
         max_speed: float = 0.5,
         command_mode: str = "integrate",
-        safety=None,
+        safety: SafetyConfig | Mapping | None = None,
         poll_hz: float = 100.0,
         clock=None,
         alpha: float = 0.5,
         beta: float | None = None,
+        geofence=None,
+        body_radius: float = 0.0365,
         api=None,
         toy_name: str | None = None,
         scan_timeout: float = 10.0,
@@ -286,4 +292,6 @@ class SpheroRobot(RealtimeRobot):
             clock=clock,
             alpha=alpha,
             beta=beta,
+            geofence=geofence,
+            contact_margin=body_radius / length_scale,
         )
