@@ -88,9 +88,11 @@ class EscapeSettings:
     leg_timeout : float
         Seconds at most per leg of an escape.
     blocked_time : float
-        A leg that has not moved half of ``radius`` after this many seconds
-        is blocked by a second obstacle: it tries the headings of ``TURNS``
-        in turn.
+        Progress towards the waypoint is watched from this many seconds
+        into a leg; a leg that then comes less than half of ``radius``
+        closer within ``blocked_time`` (so at the earliest twice this long
+        into the leg) is blocked by a second obstacle and tries the
+        headings of ``TURNS`` in turn.
     gains : tuple of float
         ``(k_p, k_d)`` of the waypoint law, 1/s^2 and 1/s (only their ratio
         and sign matter at full authority).
@@ -229,7 +231,8 @@ class EscapingRobot:
             self._begin_leg(position, self._turn + 1)
 
     def _blocked(self, position: np.ndarray) -> bool:
-        """Whether the last ``blocked_time`` brought the robot no closer to the waypoint."""
+        """Whether the last ``blocked_time`` of the watched progress brought the robot
+        no closer to the waypoint."""
         self._progress.append((self._obs.t, float(np.linalg.norm(position - self._waypoint))))
         then = [d for t, d in self._progress if t <= self._obs.t - self.settings.blocked_time]
         return bool(then) and then[-1] - self._progress[-1][1] < 0.5 * self.settings.radius
