@@ -1,5 +1,6 @@
 """Comparison of controllers: summaries, executors and failure handling."""
 
+import csv
 import json
 
 import pytest
@@ -70,6 +71,15 @@ def test_write_compare_outputs(tmp_path, serial):
     rows = (out / "trials.csv").read_text().splitlines()
     assert rows[0].split(",") == list(compare_module.TRIAL_COLUMNS)
     assert len(rows) == 1 + 2 * 2 * 2
+    with open(out / "trials.csv", newline="") as fh:
+        table = list(csv.DictReader(fh))
+    runs = [r for t in serial["trials"] for r in t["rows"] if r["stage"] == "localize"]
+    written = [r for r in table if r["stage"] == "localize"]
+    assert len(written) == len(runs) > 0
+    for run, row in zip(runs, written, strict=True):
+        assert [float(row[c]) for c in compare_module.ESTIMATE_COLUMNS] == run["theta_est"]
+        assert float(row["longest_stall_s"]) == run["longest_stall_s"]
+    assert all(r["tx_est"] == "" for r in table if r["stage"] == "explore")
 
 
 def test_summary_counts_successes():

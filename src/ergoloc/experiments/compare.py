@@ -50,8 +50,11 @@ from ergoloc.world.transform import apply
 
 #: Columns of ``trials.csv``.
 TRIAL_COLUMNS = ("scenario", "stage", "controller", "seed", "auc", "iou", "brier",
-                 "objects_found", "objects_total", "contacts", "translation_error",
-                 "rotation_error", "success", "time_to_converge_s", "wall_time_s", "error")
+                 "objects_found", "objects_total", "contacts", "tx_est", "ty_est", "phi_est",
+                 "translation_error", "rotation_error", "success", "time_to_converge_s",
+                 "longest_stall_s", "escapes", "wall_time_s", "error")
+#: The columns of the final estimate ``theta_est`` of a localization run.
+ESTIMATE_COLUMNS = ("tx_est", "ty_est", "phi_est")
 
 
 def compare(scenario, *, seeds: int, stage: str = "both",
@@ -230,12 +233,18 @@ def summary_markdown(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def _cell(row: dict, column: str):
+    """One ``trials.csv`` cell of a run's row: ``theta_est`` is spread over three columns."""
+    if column in ESTIMATE_COLUMNS:
+        estimate = row.get("theta_est")
+        value = None if estimate is None else estimate[ESTIMATE_COLUMNS.index(column)]
+    else:
+        value = row.get(column)
+    return "" if value is None else value
+
+
 def _trial_table(trials: list[dict]) -> list[list]:
-    table = []
-    for trial in trials:
-        for row in trial["rows"]:
-            table.append(["" if row.get(c) is None else row.get(c) for c in TRIAL_COLUMNS])
-    return table
+    return [[_cell(row, c) for c in TRIAL_COLUMNS] for trial in trials for row in trial["rows"]]
 
 
 def write_compare(result: dict, out, scenario, *, figures: bool = True,
