@@ -290,7 +290,24 @@ def longest_stall(t, positions, radius: float, t_end: float | None = None) -> fl
     end = float(t[-1] if t_end is None else t_end)
     best = 0.0
     for i in range(t.size):
-        far = np.flatnonzero(np.linalg.norm(p[i + 1:] - p[i], axis=1) > radius)
-        until = t[i + 1 + far[0]] if far.size else end
+        far = _first_far(p, i, radius)
+        until = end if far is None else t[far]
         best = max(best, float(until - t[i]))
     return best
+
+
+def _first_far(p: np.ndarray, i: int, radius: float) -> int | None:
+    """Index of the first sample after ``i`` more than ``radius`` from sample ``i``.
+
+    Scans forward in blocks that double in length, so that a run costs time
+    in proportion to its samples times the stalls' lengths, not to its
+    samples squared (a moving robot leaves within a few samples).
+    """
+    start, block = i + 1, 16
+    while start < p.shape[0]:
+        stop = min(start + block, p.shape[0])
+        far = np.flatnonzero(np.linalg.norm(p[start:stop] - p[i], axis=1) > radius)
+        if far.size:
+            return start + int(far[0])
+        start, block = stop, 2 * block
+    return None
