@@ -23,11 +23,10 @@ from ergoloc.baselines import prediction_entropy
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.robots import make_robot
 from ergoloc.experiments.scenario import Scenario
-from ergoloc.experiments.stepper import StageStepper, solid_depth
+from ergoloc.experiments.stepper import StageStepper
 from ergoloc.experiments.streams import integer_seed, trial_streams
 from ergoloc.grids import grid_points
 from ergoloc.models import GridModel, make_model
-from ergoloc.names import HARDWARE_BACKENDS
 from ergoloc.world.robot import Observation
 
 
@@ -95,9 +94,9 @@ class ExploreStepper(StageStepper):
                  learner: str | None = None, controller: str = "ergodic", dry_run: bool = False):
         scenario = scenario.with_overrides(explore_duration=duration, learner=learner)
         cfg = scenario.explore
-        super().__init__(scenario.robot.dt, scenario.dim, cfg.duration)
+        super().__init__(scenario, cfg.duration)
         learner = cfg.learner
-        self.scenario, self.learner, self.seed = scenario, learner, int(seed)
+        self.learner, self.seed = learner, int(seed)
         streams = trial_streams(seed, "explore")
         lower, upper = np.asarray(scenario.domain.lower), np.asarray(scenario.domain.upper)
         self.grid_shape = (cfg.grid,) * scenario.dim
@@ -109,8 +108,6 @@ class ExploreStepper(StageStepper):
                                              self.dt, streams["controller"])
         self.robot = make_robot(scenario, "explore", streams["sensor"], streams["robot"],
                                 streams["faults"], dry_run=dry_run)
-        self.hardware = scenario.robot.backend in HARDWARE_BACKENDS
-        self._solid_depth = solid_depth(scenario, self.robot)
         self.frames: list = []
         self._online = hasattr(self.estimator, "partial_fit")
         self._fitted = False

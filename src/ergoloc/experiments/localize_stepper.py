@@ -23,13 +23,12 @@ from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.explore_stepper import exploration_target
 from ergoloc.experiments.robots import make_robot
 from ergoloc.experiments.scenario import Scenario
-from ergoloc.experiments.stepper import StageStepper, frame_indices, solid_depth
+from ergoloc.experiments.stepper import StageStepper, frame_indices
 from ergoloc.experiments.streams import trial_streams
 from ergoloc.grids import grid_points
 from ergoloc.localization import ContactLikelihood, ParticleFilter, expected_information_grid
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.models import GridModel
-from ergoloc.names import HARDWARE_BACKENDS
 from ergoloc.world.robot import Observation
 
 #: Particles drawn as transparent objects in figures, per frame.
@@ -89,8 +88,8 @@ class LocalizeStepper(StageStepper):
             raise ValueError(f"model: localization needs a 2-D model, got {model.dim}-D")
         scenario = scenario.with_overrides(localize_duration=duration, particles=particles)
         loc = scenario.localize
-        super().__init__(scenario.robot.dt, 2, loc.duration)
-        self.scenario, self.model, self.seed = scenario, model, int(seed)
+        super().__init__(scenario, loc.duration)
+        self.model, self.seed = model, int(seed)
         self.n_particles = loc.particles
         self._streams = streams = trial_streams(seed, "localize")
         fp, fn = scenario.sensor.false_positive, scenario.sensor.false_negative
@@ -105,8 +104,6 @@ class LocalizeStepper(StageStepper):
                                              self._upper, self.dt, streams["controller"])
         self.robot = make_robot(scenario, "localize", streams["sensor"], streams["robot"],
                                 streams["faults"], dry_run=dry_run)
-        self.hardware = scenario.robot.backend in HARDWARE_BACKENDS
-        self._solid_depth = solid_depth(scenario, self.robot)
         self._eid_points = grid_points(self._lower, self._upper, (loc.eid_grid,) * 2)
         self._draw_rng = np.random.default_rng(streams["eid"].integers(2**63))
         self._frame_steps = set(frame_indices(self.steps).tolist())

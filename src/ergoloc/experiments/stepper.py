@@ -31,8 +31,9 @@ import numpy as np
 
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.robots import contact_margin
+from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import control_steps
-from ergoloc.names import MAX_FRAMES
+from ergoloc.names import HARDWARE_BACKENDS, MAX_FRAMES
 from ergoloc.validation import check_positive
 from ergoloc.world.escape import longest_stall
 from ergoloc.world.hardware.safety import exit_on_terminate
@@ -70,16 +71,16 @@ class StageStepper:
 
     Parameters
     ----------
-    dt : float
-        Control period in seconds.
-    dim : int
-        Number of explored coordinates ``v``.
+    scenario : Scenario
+        The scenario of the run (with any overrides applied); its control
+        period ``robot.dt`` and dimension are the stepper's.
     duration : float
         Simulated seconds of the run, > 0; the run has
         :func:`~ergoloc.experiments.streams.control_steps` steps.
 
     Attributes
     ----------
+    scenario : Scenario
     robot : ergoloc.world.robot.Robot
         Built for the stage; closed by :meth:`close`.
     controller : InformedController
@@ -89,28 +90,29 @@ class StageStepper:
         Control steps taken.
     steps : int
         Control steps of the whole run.
-    hardware : bool
-        Whether the robot is a hardware robot (set by the subclass): then
-        :meth:`run` turns ``SIGTERM`` into ``SystemExit``, so that a
-        terminated run stops the robot on its way out.
     """
 
     robot: object
     controller: InformedController
 
-    def __init__(self, dt: float, dim: int, duration: float):
+    def __init__(self, scenario: Scenario, duration: float):
         check_positive("duration", duration)
-        self.steps = control_steps(duration, dt)
-        self.dt = dt
-        self.dim = dim
+        self.scenario = scenario
+        self.dt = scenario.robot.dt
+        self.dim = scenario.dim
+        self.steps = control_steps(duration, self.dt)
         self.duration = float(duration)
         self.obs: Observation | None = None
         self.step_index = 0
-        self.hardware = False
         self._sample_t: list[np.ndarray] = []
         self._sample_positions: list[np.ndarray] = []
         self._readings: list[np.ndarray] = []
-        self._solid_depth = 0.0
+
+    @property
+    def hardware(self) -> bool:
+        """Whether the robot is a hardware robot: then :meth:`run` turns ``SIGTERM`` into
+        ``SystemExit``, so that a terminated run stops the robot on its way out."""
+        return self.scenario.robot.backend in HARDWARE_BACKENDS
 
     @property
     def done(self) -> bool:
@@ -209,7 +211,7 @@ class StageStepper:
         with mass there keeps pulling it into the object (paper Sec. VIII: the
         target is a density over the robot's positions).  The solid part is
         :func:`~ergoloc.world.solid.solid_mask` of the samples so far, with
-        disks of :attr:`_solid_depth` (0: the density is returned as is).
+        disks of :func:`solid_depth` (0: the density is returned as is).
 
         Parameters
         ----------
@@ -218,10 +220,11 @@ class StageStepper:
         points : ndarray, shape (density.size, v)
             The grid's cell centres, in the same order.
         """
-        if self._solid_depth <= 0 or not self.has_samples:
+        depth = solid_depth(self.scenario, self.robot)
+        if depth <= 0 or not self.has_samples:
             return density
-        solid = solid_mask(points, self.sample_positions, self.readings, self._solid_depth,
-                           SOLID_GAP * self._solid_depth)
+        solid = solid_mask(points, self.sample_positions, self.readings, depth,
+                           SOLID_GAP * depth)
         return np.where(solid.reshape(density.shape), 0.0, density)
 
     def _require_running(self) -> None:
