@@ -36,6 +36,7 @@ from scipy.stats import multivariate_normal
 from ergoloc.dynamics import make_dynamics
 from ergoloc.ergodic import CosineBasis, ErgodicSAC, ergodic_metric
 from ergoloc.experiments.rundir import check_target, run_directory, write_csv, write_json
+from ergoloc.experiments.threads import one_thread
 from ergoloc.grids import as_box, grid_points
 from ergoloc.validation import check_array, check_integer, check_positive
 from ergoloc.viz.coverage import plot_coverage
@@ -156,6 +157,7 @@ def trajectory_metric(basis: CosineBasis, positions: np.ndarray, phik: np.ndarra
     return ergodic_metric(basis.coefficients_from_samples(positions), phik, basis.lambda_k)
 
 
+@one_thread
 def run_cover(out, density=None, lower=None, upper=None, dynamics: str = "double_integrator",
               dt: float = 0.1, u_max=1.0, duration: float = 100.0, x0=None, seed: int = 0,
               n_coeffs: int = 10, progress: Callable[[int, int], None] | None = None,

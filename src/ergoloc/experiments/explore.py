@@ -48,6 +48,7 @@ from ergoloc.experiments.robots import (
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.stepper import frame_indices
+from ergoloc.experiments.threads import one_thread
 from ergoloc.grids import grid_points
 from ergoloc.models import GridModel
 from ergoloc.viz import animate_model_building, plot_likelihood_map, plot_likelihood_slices
@@ -111,6 +112,7 @@ class ExploreResult:
     metrics: dict = field(default_factory=dict)
 
 
+@one_thread
 def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
             learner: str | None = None, controller: str = "ergodic",
             progress: Callable[[int, int], None] | None = None,

@@ -129,14 +129,16 @@ class ExploreStepper(StageStepper):
         if not self.done:
             raise RuntimeError(f"frozen_model: the run is over only after {self.steps} steps, "
                                f"{self.step_index} taken")
-        if not self._fitted:
-            self.estimator.fit(np.zeros((0, self.dim)), np.zeros(0, dtype=int))
         sc = self.scenario
-        model = GridModel.from_estimator(
-            self.estimator, np.asarray(sc.domain.lower), np.asarray(sc.domain.upper),
-            self.grid_shape, scenario=sc.name, learner=self.learner,
-            metadata={"seed": self.seed, "controller": self.controller.name,
-                      "duration": self.duration, "uniform_weight": sc.explore.uniform_weight})
+        with self._one_thread():
+            if not self._fitted:
+                self.estimator.fit(np.zeros((0, self.dim)), np.zeros(0, dtype=int))
+            model = GridModel.from_estimator(
+                self.estimator, np.asarray(sc.domain.lower), np.asarray(sc.domain.upper),
+                self.grid_shape, scenario=sc.name, learner=self.learner,
+                metadata={"seed": self.seed, "controller": self.controller.name,
+                          "duration": self.duration,
+                          "uniform_weight": sc.explore.uniform_weight})
         return model.denoised(sc.sensor.false_positive, sc.sensor.false_negative)
 
     def _started(self) -> None:

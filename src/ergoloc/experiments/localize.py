@@ -33,6 +33,7 @@ from ergoloc.experiments.metrics import SUCCESS_TOLERANCE, pose_errors, time_to_
 from ergoloc.experiments.robots import physics_record, run_conditions, write_physics_animation
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
+from ergoloc.experiments.threads import one_thread
 from ergoloc.localization import ParticleFilter
 from ergoloc.models import GridModel
 from ergoloc.viz import animate_localization, plot_error_vs_time, plot_localization_snapshots
@@ -95,6 +96,7 @@ class LocalizeResult:
         return pose_errors(self.estimates, self.theta_true)
 
 
+@one_thread
 def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
              duration: float | None = None, particles: int | None = None,
              controller: str = "ergodic",

@@ -15,7 +15,9 @@ The stage functions drive a stepper with its own controller::
 
 (:meth:`StageStepper.run`), and a gymnasium environment drives the same stepper with an agent's
 actions, so the two give the same run when the agent's actions are the
-controller's.
+controller's.  Reset, control and step compute with one thread in the
+numerical libraries (:mod:`ergoloc.experiments.threads`), so a seeded run
+does not depend on the machine's core count.
 
 Recommended import::
 
@@ -33,6 +35,7 @@ from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.robots import contact_margin
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import control_steps
+from ergoloc.experiments.threads import ThreadLimit
 from ergoloc.names import HARDWARE_BACKENDS, MAX_FRAMES
 from ergoloc.validation import check_positive
 from ergoloc.world.escape import longest_stall
@@ -107,6 +110,7 @@ class StageStepper:
         self._sample_t: list[np.ndarray] = []
         self._sample_positions: list[np.ndarray] = []
         self._readings: list[np.ndarray] = []
+        self._one_thread = ThreadLimit()
 
     @property
     def hardware(self) -> bool:
@@ -126,28 +130,31 @@ class StageStepper:
         """
         if self.obs is not None:
             raise RuntimeError("reset: a stepper runs once; make a new one for another run")
-        self.obs = self.robot.reset()
-        self.controller.reset(self.obs.state)
-        self._started()
+        with self._one_thread():
+            self.obs = self.robot.reset()
+            self.controller.reset(self.obs.state)
+            self._started()
         return self.obs
 
     def control(self) -> np.ndarray:
         """The informed controller's control for the next ``dt``, shape (m,)."""
         self._require_running()
-        return self.controller.control(self.obs.state)
+        with self._one_thread():
+            return self.controller.control(self.obs.state)
 
     def step(self, u) -> Observation:
         """Hold control ``u`` (shape (m,), within the robot's bounds) for ``dt`` and absorb
         the observation."""
         self._require_running()
-        self.obs = self.robot.step(u, self.dt)
-        self.step_index += 1
-        if len(self.obs.sample_t):
-            self._sample_t.append(self.obs.sample_t)
-            self._sample_positions.append(self.obs.sample_positions)
-            self._readings.append(self.obs.sample_readings)
-            self.controller.observe(self.obs.sample_readings)
-        self._absorb(self.obs)
+        with self._one_thread():
+            self.obs = self.robot.step(u, self.dt)
+            self.step_index += 1
+            if len(self.obs.sample_t):
+                self._sample_t.append(self.obs.sample_t)
+                self._sample_positions.append(self.obs.sample_positions)
+                self._readings.append(self.obs.sample_readings)
+                self.controller.observe(self.obs.sample_readings)
+            self._absorb(self.obs)
         return self.obs
 
     def run(self, progress: Callable[[int, int], None] | None = None) -> None:
