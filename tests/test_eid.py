@@ -223,3 +223,56 @@ def test_symmetric_determinant_matches_lapack():
     a = np.random.default_rng(3).normal(size=(200, 3, 3))
     m = a @ a.transpose(0, 2, 1) + 0.1 * np.eye(3)
     np.testing.assert_allclose(_symmetric_det3(m), np.linalg.det(m), rtol=1e-10)
+
+
+def _two_mode_belief():
+    """A disc on the rotation centre (the same under both modes) and a small disc that
+    the two modes, turned by pi from each other, put on opposite sides; weights 0.7 / 0.3."""
+    model = SmoothDiscsModel([[0.5, 0.5], [0.8, 0.5]], [0.12, 0.05], 0.02, shape=(64, 64))
+    rng = np.random.default_rng(0)
+    jitter = [0.003, 0.003, 0.01]
+    heavy = np.array([0.5, 0.5, 0.0]) + rng.normal(scale=jitter, size=(60, 3))
+    light = np.array([0.5, 0.5, np.pi]) + rng.normal(scale=jitter, size=(40, 3))
+    weights = np.r_[np.full(60, 0.7 / 60), np.full(40, 0.3 / 40)]
+    return ContactLikelihood(model), np.vstack([heavy, light]), weights
+
+
+def _share_near(density, points, centre, radius=0.1):
+    return density[np.hypot(*(points - centre).T) < radius].sum() / density.sum()
+
+
+def test_mode_mixture_sends_the_robot_where_the_light_mode_differs():
+    likelihood, particles, weights = _two_mode_belief()
+    pts = grid_points([0, 0], [1, 1], (40, 40))
+    plain = expected_information_density(likelihood, particles, weights, pts,
+                                         rng=np.random.default_rng(1))
+    mixed = expected_information_density(likelihood, particles, weights, pts,
+                                         rng=np.random.default_rng(1), mode_window=(0.05, 0.1))
+    assert np.isclose(mixed.mean(), 1.0) and np.all(mixed >= 0)
+    # The light mode's small disc: 2 % of the plain density, 16 % of the mixture.
+    assert _share_near(plain, pts, [0.2, 0.5]) < 0.05
+    assert _share_near(mixed, pts, [0.2, 0.5]) > 0.1
+    # The heavy mode's small disc keeps the larger share.
+    assert _share_near(mixed, pts, [0.8, 0.5]) > _share_near(mixed, pts, [0.2, 0.5])
+
+
+def test_mode_mixture_of_one_mode_is_the_plain_density():
+    likelihood, particles, weights = _two_mode_belief()
+    one = particles[:60]
+    pts = grid_points([0, 0], [1, 1], (24, 24))
+    plain = expected_information_density(likelihood, one, np.ones(60), pts,
+                                         rng=np.random.default_rng(2))
+    mixed = expected_information_density(likelihood, one, np.ones(60), pts,
+                                         rng=np.random.default_rng(2), mode_window=(0.05, 0.1))
+    np.testing.assert_array_equal(mixed, plain)
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(mode_window=(0.05,)), "mode_window"), (dict(mode_window=(0.05, -1.0)), "mode_window"),
+    (dict(mode_window=(0.05, 0.1), mode_share=0.0), "mode_share"),
+    (dict(mode_window=(0.05, 0.1), max_modes=0), "max_modes")])
+def test_mode_mixture_settings_are_checked(kwargs, field):
+    likelihood, particles, weights = _two_mode_belief()
+    with pytest.raises(ValueError, match=field):
+        expected_information_density(likelihood, particles, weights, [[0.5, 0.5]],
+                                     rng=np.random.default_rng(0), **kwargs)

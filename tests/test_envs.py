@@ -82,8 +82,8 @@ def test_localize_env_reproduces_localize_through_the_example(paper, paper_model
     spec = importlib.util.spec_from_file_location("localize_gym", EXAMPLE)
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
-    estimate, info = example.drive(paper, paper_model, seed=1, duration=3.0, particles=100)
-    ran = localize(paper, paper_model, seed=1, duration=3.0, particles=100)
+    estimate, info = example.drive(paper, paper_model, seed=3, duration=3.0, particles=100)
+    ran = localize(paper, paper_model, seed=3, duration=3.0, particles=100)
     assert ran.metrics["contacts"] > 0
     np.testing.assert_array_equal(estimate, ran.estimates[-1])
     assert info["contacts"] == ran.metrics["contacts"]

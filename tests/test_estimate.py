@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ergoloc.localization.estimate import mode_estimate, weighted_estimate
+from ergoloc.localization.estimate import mode_estimate, mode_labels, weighted_estimate
 
 WINDOW = (0.05, 0.1)
 
@@ -57,3 +57,25 @@ def test_a_single_particle_is_its_own_estimate():
     mean, cov = mode_estimate(th, np.ones(1), WINDOW)
     np.testing.assert_allclose(mean, th[0])
     np.testing.assert_array_equal(cov, np.zeros((3, 3)))
+
+
+def test_mode_labels_finds_modes_heaviest_first_and_a_remainder():
+    rng = np.random.default_rng(3)
+    heavy = np.array([0.3, 0.3, 1.0]) + rng.normal(scale=0.005, size=(50, 3))
+    light = np.array([0.7, 0.6, -2.0]) + rng.normal(scale=0.005, size=(30, 3))
+    spread = np.c_[rng.uniform(0, 1, (20, 2)), rng.uniform(-np.pi, np.pi, 20)]
+    particles = np.vstack([heavy, light, spread])
+    weights = np.r_[np.full(50, 0.5 / 50), np.full(30, 0.3 / 30), np.full(20, 0.2 / 20)]
+    labels = mode_labels(particles, weights, (0.05, 0.1), min_share=0.05, max_modes=8)
+    assert np.all(labels[:50] == 0) and np.all(labels[50:80] == 1)
+    assert np.all(labels[80:] == 2)
+    capped = mode_labels(particles, weights, (0.05, 0.1), min_share=0.05, max_modes=1)
+    assert np.all(capped[:50] == 0) and np.all(capped[50:] == 1)
+
+
+def test_mode_labels_of_a_diffuse_belief_is_one_remainder():
+    rng = np.random.default_rng(4)
+    particles = np.c_[rng.uniform(0, 1, (200, 2)), rng.uniform(-np.pi, np.pi, 200)]
+    labels = mode_labels(particles, np.full(200, 1 / 200), (0.05, 0.1), min_share=0.05,
+                         max_modes=8)
+    assert np.all(labels == 0)

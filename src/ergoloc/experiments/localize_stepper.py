@@ -142,9 +142,10 @@ class LocalizeStepper(StageStepper):
 
     def _eid_grid(self) -> np.ndarray:
         loc = self.scenario.localize
+        window = self.pf.settings.estimate_window if loc.eid_modes else None
         eid = expected_information_grid(self.likelihood, self.pf.particles, self.pf.weights,
                                         self._lower, self._upper, (loc.eid_grid, loc.eid_grid),
-                                        rng=self._streams["eid"])
+                                        rng=self._streams["eid"], mode_window=window)
         target = exploration_target(eid, loc.uniform_weight) if loc.uniform_weight else eid
         return self._reachable(target, self._eid_points)
 

@@ -512,6 +512,10 @@ class LocalizeConfig(_Table):
     """Seconds between recomputations of the expected information density."""
     eid_grid: int = Field(default=48, ge=2)
     """Cells per axis of the information density's grid over W."""
+    eid_modes: bool = True
+    """Make the information density the mixture of the belief's modes' own densities, each
+    weighted by its probability (``expected_information_density`` with ``mode_window`` the
+    filter's ``estimate_window``); false: the paper's expectation over the whole belief."""
     environment_inside: bool = True
     """Use the premise that W contains the whole environment as prior knowledge: poses that
     move the learned environment out of W have zero prior probability."""

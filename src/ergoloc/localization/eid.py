@@ -49,6 +49,7 @@ import numpy as np
 
 from ergoloc.grids import as_box, grid_points
 from ergoloc.localization.backends import compiled
+from ergoloc.localization.estimate import mode_labels
 from ergoloc.localization.likelihood import ContactLikelihood
 from ergoloc.localization.measurement import model_gradient
 from ergoloc.localization.resampling import systematic_resample
@@ -58,6 +59,7 @@ from ergoloc.validation import (
     check_integer,
     check_interval,
     check_positive,
+    check_positive_array,
     check_weights,
 )
 from ergoloc.world.transform import inverse, inverse_jacobian
@@ -116,11 +118,18 @@ def expected_information_matrix(likelihood: ContactLikelihood, particles, weight
     """
     check_instance("likelihood", likelihood, ContactLikelihood)
     pts = check_array("points", points, (None, 2))
+    theta, w = _belief_sample(particles, weights, n_samples, rng)
+    return _information_matrix(likelihood, theta, w, pts, sigma, variance_floor)
+
+
+def _information_matrix(likelihood: ContactLikelihood, theta: np.ndarray, w: np.ndarray,
+                        pts: np.ndarray, sigma: float | None,
+                        variance_floor: float) -> np.ndarray:
+    """``sum_j w_j J_j^T I J_j`` over the poses ``theta`` (m, 3), shape (N, 3, 3)."""
     if sigma is not None:
         check_positive("sigma", sigma)
     check_interval("variance_floor", variance_floor, 0.0, 0.25, closed="right")
     model, centre, gain = likelihood.model, likelihood.centre, likelihood.gain
-    theta, w = _belief_sample(particles, weights, n_samples, rng)
     if likelihood.uses_compiled:
         return compiled("information_matrix")(
             theta, np.cos(theta[:, 2]), np.sin(theta[:, 2]), w, pts, model.values,
@@ -191,21 +200,57 @@ def information_density_from_matrix(matrix, regularization: float = 1e-2) -> np.
 def expected_information_density(likelihood: ContactLikelihood, particles, weights, points, *,
                                  rng: np.random.Generator, n_samples: int = 100,
                                  regularization: float = 1e-2, sigma: float | None = None,
-                                 variance_floor: float = 1e-2) -> np.ndarray:
+                                 variance_floor: float = 1e-2, mode_window=None,
+                                 mode_share: float = 0.05, max_modes: int = 8) -> np.ndarray:
     """EID ``phi(s)`` of paper Eq. 5 at search-space points, normalized to mean 1.
 
-    Parameters are those of :func:`expected_information_matrix` and
-    :func:`information_density_from_matrix`.
+    With ``mode_window`` the belief sample is first grouped into its modes
+    and a diffuse remainder (:func:`~ergoloc.localization.estimate.mode_labels`)
+    and the density is the mixture ``sum_c w_c phi_c(s)`` of the groups' own
+    normalized EIDs, ``w_c`` the weight of group ``c``: each hypothesis gets
+    exploration time in proportion to its probability where its own model
+    is informative.  Without it (or with a single group, then the result is
+    the same) ``M(s)`` averages over the whole belief; the determinant,
+    cubic in ``M``, then rewards the places where all the modes agree (an
+    object that looks the same under every mode) and starves the places
+    that would tell the modes apart.
+
+    Parameters
+    ----------
+    likelihood, particles, weights, points, rng, n_samples, sigma, variance_floor
+        As in :func:`expected_information_matrix`.
+    regularization : float
+        As in :func:`information_density_from_matrix`.
+    mode_window : tuple of float, optional
+        Translation radius and angle half-width (rad) of a mode.
+    mode_share : float
+        Least weight of a mode, in (0, 1].
+    max_modes : int
+        Most modes, >= 1.
 
     Returns
     -------
     ndarray, shape (N,)
         Finite, >= 0, mean 1 over the points.
     """
-    m = expected_information_matrix(likelihood, particles, weights, points, rng=rng,
-                                    n_samples=n_samples, sigma=sigma,
-                                    variance_floor=variance_floor)
-    return information_density_from_matrix(m, regularization)
+    check_instance("likelihood", likelihood, ContactLikelihood)
+    pts = check_array("points", points, (None, 2))
+    theta, w = _belief_sample(particles, weights, n_samples, rng)
+    if mode_window is None:
+        labels = np.zeros(theta.shape[0], dtype=int)
+    else:
+        check_positive_array("mode_window", mode_window, (2,))
+        check_interval("mode_share", mode_share, 0.0, 1.0, closed="right")
+        check_integer("max_modes", max_modes, 1)
+        labels = mode_labels(theta, w, mode_window, min_share=mode_share,
+                             max_modes=max_modes)
+    density = np.zeros(pts.shape[0])
+    for group in np.unique(labels):
+        keep = labels == group
+        m = _information_matrix(likelihood, theta[keep], w[keep], pts, sigma, variance_floor)
+        density += (np.sum(w[keep]) / np.sum(w)) * information_density_from_matrix(
+            m, regularization)
+    return density
 
 
 def expected_information_grid(likelihood: ContactLikelihood, particles, weights, lower, upper,

@@ -148,3 +148,44 @@ def mode_estimate(particles, weights, window) -> tuple[np.ndarray, np.ndarray]:
     mode[:2] = local @ th[:, :2]
     mode[2] = wrap_angle(centre + circular_mean(wrap_angle(th[:, 2] - centre), local))
     return mode, _covariance_about(th, w, mode)
+
+
+def mode_labels(particles, weights, window, *, min_share: float, max_modes: int) -> np.ndarray:
+    """Group a weighted particle set into its modes and a diffuse remainder.
+
+    Greedy: the particle whose window (translation radius, angle half-width)
+    holds the most of the weight not yet grouped becomes a mode's centre and
+    its window's ungrouped particles the mode, until ``max_modes`` modes or
+    until the heaviest window holds less than ``min_share`` of the weight.
+    Costs ``O(P^2)``: meant for a subsample of the belief.
+
+    Parameters
+    ----------
+    particles : array_like, shape (P, 3)
+    weights : array_like, shape (P,)
+        Normalized non-negative weights.
+    window : tuple of float
+    min_share : float
+        Least weight of a mode, in (0, 1].
+    max_modes : int
+        Most modes, >= 1.
+
+    Returns
+    -------
+    ndarray of int, shape (P,)
+        Mode index ``0 .. K-1`` (heaviest first), or ``K`` for the particles in
+        no mode (the remainder, possibly empty).
+    """
+    th = np.asarray(particles, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    members = _window_members(th, th, window)
+    labels = np.full(th.shape[0], -1)
+    for k in range(int(max_modes)):
+        free = labels < 0
+        mass = members @ np.where(free, w, 0.0)
+        best = int(np.argmax(np.where(free, mass, -1.0)))
+        if not free[best] or mass[best] < min_share:
+            break
+        labels[members[best] & free] = k
+    labels[labels < 0] = labels.max() + 1
+    return labels
