@@ -161,10 +161,8 @@ def mode_labels(particles, weights, window, *, min_share: float, max_modes: int)
 
     Parameters
     ----------
-    particles : array_like, shape (P, 3)
-    weights : array_like, shape (P,)
-        Normalized non-negative weights.
-    window : tuple of float
+    particles, weights, window
+        As in :func:`mode_estimate`.
     min_share : float
         Least weight of a mode, in (0, 1].
     max_modes : int
