@@ -47,6 +47,23 @@ def test_log_prob_and_log_likelihood_match_numpy(noise, shape):
     np.testing.assert_allclose(fast.log_prob(theta, far, [0]), expected, rtol=1e-15)
 
 
+def test_the_single_thread_log_likelihood_gives_the_parallel_numbers():
+    rng = np.random.default_rng(2)
+    lik = ContactLikelihood(_model(rng), 0.02, 0.1, backend="numba")
+    theta, pts = _poses_and_points(rng)
+    y = rng.integers(0, 2, len(pts))
+    counts = rng.integers(0, 4, len(pts)).astype(float)
+    args = (*lik._kernel_args(theta, pts), y, counts, *lik._kernel_model())
+    np.testing.assert_array_equal(backends.compiled("log_likelihood_serial")(*args),
+                                  backends.compiled("log_likelihood")(*args))
+    # A call below the parallel work runs on one thread and still matches numpy.
+    small = theta[:1], pts[:5], y[:5], counts[:5]
+    assert len(small[0]) * len(small[1]) < backends.PARALLEL_WORK
+    ref = ContactLikelihood(lik.model, 0.02, 0.1, backend="numpy")
+    np.testing.assert_allclose(lik.log_likelihood(*small), ref.log_likelihood(*small),
+                               rtol=1e-13)
+
+
 @pytest.mark.parametrize("sigma", [None, 0.3])
 def test_information_matrix_matches_numpy(sigma):
     rng = np.random.default_rng(1)

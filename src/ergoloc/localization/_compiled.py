@@ -89,22 +89,43 @@ def _box(lower, upper):
     return (lower[0], upper[0] - lower[0], lower[1], upper[1] - lower[1])
 
 
+@_jit
+def _pose_log_likelihood(tx, ty, c, s, points, readings, counts, values, box, cx, cy, fp, gain,
+                         eps):
+    """``sum_n c_n log P(y_n | theta, x_n)`` of one pose."""
+    total = 0.0
+    for n in range(points.shape[0]):
+        dx = points[n, 0] - tx
+        dy = points[n, 1] - ty
+        p = _probability(values, box, c * dx + s * dy + cx, -s * dx + c * dy + cy)
+        total += counts[n] * _reading_log(p, readings[n], fp, gain, eps)
+    return total
+
+
 @_parallel
 def log_likelihood(theta, cos, sin, points, readings, counts, values, lower, upper, centre,
                    fp, gain, eps):
     """``sum_n c_n log P(y_n | theta_i, x_n)`` for every pose, shape (P,)."""
     box = _box(lower, upper)
-    cx, cy = centre[0], centre[1]
     out = np.zeros(theta.shape[0])
     for i in numba.prange(theta.shape[0]):
-        tx, ty, c, s = theta[i, 0], theta[i, 1], cos[i], sin[i]
-        total = 0.0
-        for n in range(points.shape[0]):
-            dx = points[n, 0] - tx
-            dy = points[n, 1] - ty
-            p = _probability(values, box, c * dx + s * dy + cx, -s * dx + c * dy + cy)
-            total += counts[n] * _reading_log(p, readings[n], fp, gain, eps)
-        out[i] = total
+        out[i] = _pose_log_likelihood(theta[i, 0], theta[i, 1], cos[i], sin[i], points,
+                                      readings, counts, values, box, centre[0], centre[1],
+                                      fp, gain, eps)
+    return out
+
+
+@_jit
+def log_likelihood_serial(theta, cos, sin, points, readings, counts, values, lower, upper,
+                          centre, fp, gain, eps):
+    """:func:`log_likelihood` on one thread, the same numbers: for calls too small to pay
+    for waking the other threads (one pose over a few new readings)."""
+    box = _box(lower, upper)
+    out = np.zeros(theta.shape[0])
+    for i in range(theta.shape[0]):
+        out[i] = _pose_log_likelihood(theta[i, 0], theta[i, 1], cos[i], sin[i], points,
+                                      readings, counts, values, box, centre[0], centre[1],
+                                      fp, gain, eps)
     return out
 
 

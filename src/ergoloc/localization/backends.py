@@ -15,7 +15,8 @@ or ``"numba"`` (an error without the extra).
 The largest kernels spread their outer loop over the machine's cores; each
 output entry is summed by one thread in a fixed order, so results do not
 depend on the number of threads.  Processes that already run one trial per
-core call :func:`set_threads` with 1 to avoid oversubscription.
+core call :func:`set_threads` with 1 to avoid oversubscription, and calls
+smaller than :data:`PARALLEL_WORK` run on one thread.
 
 Recommended import::
 
@@ -31,6 +32,11 @@ import importlib.util
 HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 #: Accepted values of a ``backend`` argument.
 BACKENDS = ("auto", "numpy", "numba")
+#: Smallest work (e.g. poses x readings) a call spreads over the cores; smaller calls run
+#: the kernel's single-thread twin, which gives the same numbers without waking the other
+#: threads (on a loaded machine one pose over a few readings took 48 ms in parallel and
+#: 0.07 ms on one thread).
+PARALLEL_WORK = 4096
 
 
 def check_backend(backend: str) -> str:

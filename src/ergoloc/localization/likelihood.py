@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ergoloc.localization.backends import compiled, use_compiled
+from ergoloc.localization.backends import PARALLEL_WORK, compiled, use_compiled
 from ergoloc.localization.measurement import check_model, model_probability
 from ergoloc.models.base import check_points
 from ergoloc.models.grid import GridModel
@@ -216,7 +216,9 @@ class ContactLikelihood:
             if c.shape != (pts.shape[0],) or np.any(c < 0):
                 raise ValueError(f"counts: must be {pts.shape[0]} non-negative numbers")
         if self._compiled:
-            return compiled("log_likelihood")(*self._kernel_args(th, pts), y, c,
+            kernel = ("log_likelihood" if th.shape[0] * pts.shape[0] >= PARALLEL_WORK
+                      else "log_likelihood_serial")
+            return compiled(kernel)(*self._kernel_args(th, pts), y, c,
                                               *self._kernel_model())
         out = np.zeros(th.shape[0])
         for rows, cols in self._blocks(th.shape[0], pts.shape[0]):
