@@ -1,10 +1,13 @@
 """The shared input checks: one rule per kind of value, one message format."""
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 
 from ergoloc.validation import (
     check_array,
+    check_bounded,
     check_box,
     check_choice,
     check_generator,
@@ -16,6 +19,7 @@ from ergoloc.validation import (
     check_positive,
     check_positive_array,
     check_rate,
+    check_settings,
     check_weights,
 )
 
@@ -78,3 +82,34 @@ def test_weights_must_be_non_negative_with_a_positive_sum():
             check_weights("w", bad, 2)
     with pytest.raises(ValueError, match=r"^w: must have shape \(3,\)"):
         check_weights("w", [1, 1], 3)
+
+
+def test_bounded_values_allow_rounding_but_not_more():
+    np.testing.assert_array_equal(check_bounded("u", [1.0 + 1e-12, -2.0], [1.0, 2.0], "u_max"),
+                                  [1.0 + 1e-12, -2.0])
+    with pytest.raises(ValueError, match=r"^u: must satisfy \|u_i\| <= u_max = 1\.0, got "
+                                         r"\[1\.001, 0\.0\]$"):
+        check_bounded("u", [1.001, 0.0], 1.0, "u_max")
+    with pytest.raises(ValueError, match=r"^u: must have shape \(2,\)"):
+        check_bounded("u", [0.0], 1.0, "u_max", (2,))
+
+
+@dataclass(frozen=True)
+class Settings:
+    gain: float = 1.0
+
+    def __post_init__(self):
+        check_positive("gain", self.gain)
+
+
+def test_settings_come_from_none_a_mapping_or_an_instance():
+    assert check_settings("drive", None, Settings) == Settings()
+    assert check_settings("drive", {"gain": 2.0}, Settings) == Settings(2.0)
+    given = Settings(3.0)
+    assert check_settings("drive", given, Settings) is given
+    with pytest.raises(ValueError, match=r"^drive: unknown setting \("):
+        check_settings("drive", {"gian": 2.0}, Settings)
+    with pytest.raises(ValueError, match="^gain: must be > 0"):
+        check_settings("drive", {"gain": 0.0}, Settings)
+    with pytest.raises(ValueError, match="^drive: must be a Settings or a mapping, got int$"):
+        check_settings("drive", 3, Settings)

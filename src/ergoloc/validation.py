@@ -20,10 +20,14 @@ Recommended import::
 from __future__ import annotations
 
 import numbers
+from collections.abc import Mapping
 
 import numpy as np
 
 _SHOWN = 8  # array entries quoted in a message; larger arrays are described by shape
+
+_BOUND_SLACK = 1e-9
+"""Relative slack on a bound, for rounding in the code that computed the value."""
 
 
 def _show(value) -> str:
@@ -133,6 +137,25 @@ def check_generator(name: str, rng) -> np.random.Generator:
     return rng
 
 
+def check_settings(name: str, value, cls: type):
+    """Return a settings object of the dataclass ``cls`` from ``None``, a mapping or one.
+
+    ``None`` gives the defaults, a mapping the keyword arguments of ``cls``
+    (its own checks run and raise as they do), an instance of ``cls`` is
+    returned as it is.
+    """
+    if value is None:
+        return cls()
+    if isinstance(value, cls):
+        return value
+    if isinstance(value, Mapping):
+        try:
+            return cls(**value)
+        except TypeError as err:
+            raise ValueError(f"{name}: unknown setting ({err})") from err
+    raise ValueError(f"{name}: must be a {cls.__name__} or a mapping, got {type(value).__name__}")
+
+
 def check_instance(name: str, value, cls: type):
     """Return ``value`` if it is an instance of ``cls``."""
     if not isinstance(value, cls):
@@ -174,6 +197,31 @@ def check_positive_array(name: str, value, shape=None) -> np.ndarray:
     arr = check_array(name, value, shape)
     if np.any(arr <= 0):
         raise ValueError(f"{name}: every entry must be > 0, got {_show(arr)}")
+    return arr
+
+
+def check_bounded(name: str, value, bound, bound_name: str, shape=None) -> np.ndarray:
+    """Return ``value`` as a finite float array (of ``shape``) with every ``|value_i| <= bound_i``.
+
+    Parameters
+    ----------
+    name : str
+        The field named in the message (a control ``u``).
+    value : array_like
+        The values to check.
+    bound : float or array_like
+        The bound of each entry (broadcast against ``value``), > 0; a value
+        beyond it by a relative ``1e-9`` (rounding) is still accepted.
+    bound_name : str
+        The bound's own field, quoted in the message (``u_max``).
+    shape : tuple of (int or None), optional
+        The required shape, as in :func:`check_array`.
+    """
+    arr = check_array(name, value, shape)
+    limit = np.asarray(bound, dtype=float)
+    if np.any(np.abs(arr) > limit * (1.0 + _BOUND_SLACK)):
+        raise ValueError(f"{name}: must satisfy |{name}_i| <= {bound_name} = {_show(limit)}, "
+                         f"got {_show(arr)}")
     return arr
 
 
