@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import math
 
+from ergoloc.validation import check_positive
+
 #: The actions of :meth:`PoseHold.check`.
 ACTIONS = ("go", "stop", "hold", "resume", "abort")
 
@@ -44,11 +46,9 @@ class PoseHold:
     """
 
     def __init__(self, pose_timeout: float, resume_timeout: float = math.inf):
-        if not (math.isfinite(pose_timeout) and pose_timeout > 0):
-            raise ValueError(f"pose_timeout: must be > 0, got {pose_timeout}")
-        if not (resume_timeout > 0):
+        self.pose_timeout = check_positive("pose_timeout", pose_timeout)
+        if not (resume_timeout > 0):  # inf allowed: wait for ever
             raise ValueError(f"resume_timeout: must be > 0, got {resume_timeout}")
-        self.pose_timeout = float(pose_timeout)
         self.resume_timeout = float(resume_timeout)
         self.holding = False
         self.holds = 0

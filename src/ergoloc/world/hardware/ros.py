@@ -31,12 +31,12 @@ Recommended import::
 
 from __future__ import annotations
 
-import math
 import threading
 from collections.abc import Mapping
 
 import numpy as np
 
+from ergoloc.validation import check_array, check_choice, check_positive
 from ergoloc.world.hardware.realtime import RealtimeRobot
 from ergoloc.world.hardware.safety import SafetyConfig, as_safety_config
 
@@ -91,10 +91,7 @@ def message_position(msg: dict, msg_type: str) -> np.ndarray:
     node = msg
     for key in POSE_TYPES[msg_type]:
         node = node[key]
-    p = np.array([float(node["x"]), float(node["y"])])
-    if not np.all(np.isfinite(p)):
-        raise ValueError(f"non-finite position {p}")
-    return p
+    return check_array("position", [node["x"], node["y"]])
 
 
 class RosTransport:
@@ -146,15 +143,10 @@ class RosTransport:
         ros=None,
         topic_cls=None,
     ):
-        if pose_type not in POSE_TYPES:
-            raise ValueError(f"pose_type: must be one of {sorted(POSE_TYPES)}, got {pose_type!r}")
-        if collision_type not in COLLISION_TYPES:
-            raise ValueError(
-                f"collision_type: must be one of {COLLISION_TYPES}, got {collision_type!r}"
-            )
-        for field, value in (("length_scale", length_scale), ("connect_timeout", connect_timeout)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{field}: must be > 0, got {value}")
+        check_choice("pose_type", pose_type, sorted(POSE_TYPES))
+        check_choice("collision_type", collision_type, COLLISION_TYPES)
+        self.length_scale = check_positive("length_scale", length_scale)
+        self.connect_timeout = check_positive("connect_timeout", connect_timeout)
         for field, value in (
             ("cmd_topic", cmd_topic),
             ("pose_topic", pose_topic),
@@ -162,9 +154,7 @@ class RosTransport:
         ):
             if not isinstance(value, str) or not value:
                 raise ValueError(f"{field}: must be a non-empty topic name, got {value!r}")
-        self.origin = np.asarray(origin, dtype=float)
-        if self.origin.shape != (2,):
-            raise ValueError(f"origin: must have shape (2,), got {self.origin.shape}")
+        self.origin = check_array("origin", origin, (2,))
         self.host, self.port = host, int(port)
         self.cmd_topic, self.pose_topic, self.collision_topic = (
             cmd_topic,
@@ -172,8 +162,6 @@ class RosTransport:
             collision_topic,
         )
         self.pose_type, self.collision_type = pose_type, collision_type
-        self.length_scale = float(length_scale)
-        self.connect_timeout = float(connect_timeout)
         self.transport = transport
         self.ros = ros
         self._owns_ros = ros is None
@@ -322,8 +310,7 @@ class RosRobot(RealtimeRobot):
             ros=ros,
             topic_cls=topic_cls,
         )
-        if not (math.isfinite(max_speed) and max_speed > 0):
-            raise ValueError(f"max_speed: must be > 0, got {max_speed}")
+        check_positive("max_speed", max_speed)
         super().__init__(
             link,
             rate_hz=rate_hz,

@@ -40,10 +40,11 @@ import math
 import signal
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import NoReturn, Protocol, runtime_checkable
 
+from ergoloc.validation import check_non_negative, check_positive, check_settings
 from ergoloc.world.robot import RobotError
 
 
@@ -98,25 +99,13 @@ class SafetyConfig:
 
     def __post_init__(self):
         for name in ("pose_timeout", "step_timeout", "connect_timeout", "resume_timeout"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name}: must be > 0, got {value}")
-        if not (math.isfinite(self.geofence_margin) and self.geofence_margin >= 0):
-            raise ValueError(f"geofence_margin: must be >= 0, got {self.geofence_margin}")
+            check_positive(name, getattr(self, name))
+        check_non_negative("geofence_margin", self.geofence_margin)
 
 
 def as_safety_config(value) -> SafetyConfig:
     """A :class:`SafetyConfig` from ``None`` (defaults), a mapping or a config."""
-    if value is None:
-        return SafetyConfig()
-    if isinstance(value, SafetyConfig):
-        return value
-    if isinstance(value, Mapping):
-        try:
-            return SafetyConfig(**value)
-        except TypeError as err:
-            raise ValueError(f"safety: unknown setting ({err})") from err
-    raise ValueError(f"safety: must be a SafetyConfig or a mapping, got {type(value).__name__}")
+    return check_settings("safety", value, SafetyConfig)
 
 
 class PoseWatchdog:
@@ -208,11 +197,9 @@ class StepWatchdog:
     """
 
     def __init__(self, clock: Clock, stop: Callable[[], None], check_period: float = 0.01):
-        if not (math.isfinite(check_period) and check_period > 0):
-            raise ValueError(f"check_period: must be > 0, got {check_period}")
+        self.check_period = check_positive("check_period", check_period)
         self.clock = clock
         self._stop = stop
-        self.check_period = float(check_period)
         self._lock = threading.Lock()
         self._deadline = math.inf
         self._reason = ""

@@ -43,6 +43,7 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
+from ergoloc.validation import check_array, check_interval, check_number, check_positive
 from ergoloc.world.hardware.realtime import RealtimeRobot
 from ergoloc.world.hardware.safety import SafetyConfig
 from ergoloc.world.physics.drive import heading_speed
@@ -119,23 +120,14 @@ class SpheroTransport:
         pose_source: Callable[[], tuple[int, np.ndarray] | None] | None = None,
         collision_event=None,
     ):
-        self.x0 = np.asarray(x0, dtype=float)
-        if self.x0.shape != (2,) or not np.all(np.isfinite(self.x0)):
-            raise ValueError(f"x0: must be a finite position of shape (2,), got {self.x0}")
-        for field, value in (
-            ("scan_timeout", scan_timeout),
-            ("top_speed", top_speed),
-            ("length_scale", length_scale),
-        ):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{field}: must be > 0, got {value}")
+        self.x0 = check_array("x0", x0, (2,))
+        self.scan_timeout = check_positive("scan_timeout", scan_timeout)
+        self.top_speed = check_positive("top_speed", top_speed)
+        self.length_scale = check_positive("length_scale", length_scale)
         self.api = api
         self._owns_api = api is None
         self.toy_name = toy_name
-        self.scan_timeout = float(scan_timeout)
-        self.aim = float(aim)
-        self.top_speed = float(top_speed)
-        self.length_scale = float(length_scale)
+        self.aim = check_number("aim", aim)
         self.pose_source = pose_source
         self.collision_event = collision_event
         self._lock = threading.Lock()
@@ -266,10 +258,7 @@ class SpheroRobot(RealtimeRobot):
         pose_source=None,
         collision_event=None,
     ):
-        if not (math.isfinite(max_speed) and 0 < max_speed <= top_speed):
-            raise ValueError(
-                f"max_speed: must be in (0, top_speed={top_speed}] m/s, got {max_speed}"
-            )
+        check_interval("max_speed", max_speed, 0.0, top_speed, closed="right")
         transport = SpheroTransport(
             x0,
             api=api,
