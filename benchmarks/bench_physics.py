@@ -73,7 +73,7 @@ def main() -> dict:
         for k in range(n):
             robot.step(u[k], DT)
         times.append(time.perf_counter() - start)
-    rec = robot.recorded()
+    rec = robot.run_record().log
     metrics = detection_metrics(rec["detection_t"], rec["bump_start"], rec["bump_end"], robot.t)
 
     model = robot.model

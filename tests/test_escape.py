@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ergoloc.world.escape import EscapeSettings, EscapingRobot, longest_stall
-from ergoloc.world.robot import Observation
+from ergoloc.world.robot import Observation, RobotDescription
 
 WALL = 0.5
 DT = 0.05
@@ -12,6 +12,8 @@ DT = 0.05
 
 class WalledIntegrator:
     """A planar double (or single) integrator that a wall at x = WALL stops dead."""
+
+    description = RobotDescription(n_control=2)
 
     def __init__(self, order: int = 2):
         self.order = order

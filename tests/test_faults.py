@@ -10,7 +10,7 @@ from ergoloc.experiments.explore import explore
 from ergoloc.experiments.localize import localize
 from ergoloc.experiments.scenario import ScenarioError, scenario_from_dict
 from ergoloc.world.faults import DropoutRobot, check_outages, in_outage
-from ergoloc.world.robot import Observation
+from ergoloc.world.robot import Observation, RobotDescription, RunRecord
 from ergoloc.world.travel_gate import TravelGatedRobot
 
 
@@ -80,6 +80,8 @@ def test_dropout_loses_samples_in_stage_2(paper_model):
 class LoggingRobot:
     """Two samples a step, one log row each; the second is a contact."""
 
+    description = RobotDescription(n_control=2)
+
     def __init__(self):
         self.rows = 0
 
@@ -97,15 +99,15 @@ class LoggingRobot:
     def close(self):
         pass
 
-    def recorded(self):
-        return {"t": np.arange(1, self.rows + 1, dtype=float)}
+    def run_record(self):
+        return RunRecord(log={"t": np.arange(1, self.rows + 1, dtype=float)})
 
 
 def test_dropout_and_travel_gate_stack_and_mark_what_was_reported():
     robot = TravelGatedRobot(DropoutRobot(LoggingRobot(), 0.5, np.random.default_rng(0)), 2.5)
     robot.reset()
     passed = [robot.step(np.zeros(2), 1.0).sample_t for _ in range(20)]
-    log = robot.recorded()
+    log = robot.run_record().log
     np.testing.assert_array_equal(log["t"][log["reported"]], np.concatenate(passed))
     assert 0 < log["reported"].sum() < 40
     with pytest.raises(ValueError, match="dropout"):

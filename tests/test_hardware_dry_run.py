@@ -46,6 +46,11 @@ def scenario(backend: str):
     return scenario_from_dict(hardware_data(backend), f"{backend}.toml")
 
 
+def hardware_robot(stepper):
+    """The stage's hardware robot inside the escape wrapper of collision sensing."""
+    return stepper.robot.robot
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_dry_run_of_both_stages_from_the_command_line(tmp_path, backend):
     path = tmp_path / f"{backend}.toml"
@@ -74,7 +79,7 @@ def test_dry_run_of_both_stages_from_the_command_line(tmp_path, backend):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_dry_run_bumps_objects_and_ends_with_a_stop(backend):
     stepper = ExploreStepper(scenario(backend), seed=1, duration=20.0, dry_run=True)
-    floor = stepper.robot.floor
+    floor = hardware_robot(stepper).floor
     try:
         stepper.run()
     finally:
@@ -86,8 +91,8 @@ def test_dry_run_bumps_objects_and_ends_with_a_stop(backend):
 
 def test_sigterm_during_a_run_stops_the_robot():
     stepper = ExploreStepper(scenario("sphero"), seed=0, duration=5.0, dry_run=True)
-    floor = stepper.robot.floor
-    clock = stepper.robot.clock
+    floor = hardware_robot(stepper).floor
+    clock = hardware_robot(stepper).clock
 
     def terminate(t, dt):
         if t > 1.0 and not floor.sent:
@@ -106,7 +111,7 @@ def test_sigterm_during_a_run_stops_the_robot():
 
 def test_error_between_two_steps_stops_the_robot(monkeypatch):
     stepper = ExploreStepper(scenario("ros"), seed=0, duration=5.0, dry_run=True)
-    floor = stepper.robot.floor
+    floor = hardware_robot(stepper).floor
 
     def broken_refit():
         raise RuntimeError("learner crashed")

@@ -135,7 +135,7 @@ def test_lost_connection_stops_and_keeps_data(rig):
     ros.is_connected = False
     with pytest.raises(RobotError, match=r"^ros: lost connection.*; stop command failed"):
         robot.step(np.array([1.0, 0.0]), 0.3)
-    assert robot.recorded()["t"].size == 6
+    assert robot.run_record().log["t"].size == 6
 
 
 def test_stale_odometry_stops_with_zero_twist(rig):

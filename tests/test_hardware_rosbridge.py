@@ -110,5 +110,5 @@ def test_ros_robot_over_a_local_rosbridge(bridge):
     with pytest.raises(RobotError, match="^ros: lost connection"):
         for _ in range(50):
             robot.step(np.array([0.0, 0.0]), 0.1)
-    assert robot.recorded()["t"].size >= 10
+    assert robot.run_record().log["t"].size >= 10
     robot.close()

@@ -173,7 +173,7 @@ def test_stale_pose_stops_and_keeps_data():
     with pytest.raises(RobotError, match=r"^fake: stale pose.*stop commanded$"):
         robot.step(np.array([1.0, 0.0]), 1.0)
     assert transport.stops >= 2 and np.all(transport.v == 0)
-    rec = robot.recorded()
+    rec = robot.run_record().log
     assert rec["t"].size >= 5 and np.all(np.diff(rec["t"]) > 0)
     assert rec["pose_age"].max() <= 0.2 + 1e-9
     with pytest.raises(RobotError, match="earlier error"):
@@ -189,7 +189,7 @@ def test_lost_link_and_failing_calls_stop_the_robot():
     transport.link_up = False
     with pytest.raises(RobotError, match=r"fake: lost connection; stop commanded"):
         robot.step(np.zeros(2), 0.1)
-    assert robot.recorded()["t"].size == 2
+    assert robot.run_record().log["t"].size == 2
 
     robot, transport, clock = make()
     robot.reset()

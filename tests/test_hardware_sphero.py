@@ -153,7 +153,7 @@ def test_stale_locator_stops_the_robot():
         for _ in range(20):
             robot.step(np.array([1.0, 0.0]), 0.1)
     assert api.calls[-1] == ("stop_roll", None) and api.speed == 0
-    assert robot.recorded()["t"].size >= 10
+    assert robot.run_record().log["t"].size >= 10
 
 
 def test_lost_bluetooth_link_reports_failed_stop():
@@ -165,7 +165,7 @@ def test_lost_bluetooth_link_reports_failed_stop():
         RobotError, match=r"lost connection \(pose: ConnectionError: BLE.*stop command failed"
     ):
         robot.step(np.array([1.0, 0.0]), 0.5)
-    rec = robot.recorded()
+    rec = robot.run_record().log
     assert rec["t"].size >= 4
     np.testing.assert_allclose(rec["command_velocity"][-1], [0.5, 0.0])
 

@@ -31,7 +31,7 @@ POCKET = {
 def _run(seed: int = 0):
     stepper = ExploreStepper(scenario_from_dict(POCKET), seed=seed)
     stepper.run()
-    record = stepper.robot.recorded()
+    record = stepper.robot.run_record().log
     stepper.close()
     below = record["true_position"][:, 1] < 0.24
     left_at = record["t"][np.argmax(below)] if below.any() else np.inf

@@ -46,7 +46,7 @@ def test_bump_into_box_stops_at_face_and_is_detected():
     robot = MujocoRobot([BOX], [0, 0], [1, 1], [0.3, 0.5], collision=QUIET)
     robot.reset(seed=1)
     _drive(robot, [1.0, 0.0], 2.0)
-    rec = robot.recorded()
+    rec = robot.run_record().log
     x_true = rec["true_position"][:, 0]
     assert x_true.max() <= 0.6 - R + 1e-3
     assert x_true[-1] == pytest.approx(0.6 - R, abs=2e-3)
@@ -64,12 +64,12 @@ def test_never_enters_a_nonconvex_object():
     robot.reset(seed=2)
     rng = np.random.default_rng(5)
     _drive(robot, [0.0, -1.0], 1.5)
-    pocket = robot.recorded()["true_position"]
+    pocket = robot.run_record().log["true_position"]
     assert np.all(np.abs(pocket[:, 0] - 0.5) < 0.05 - R)
     assert pocket[:, 1].min() == pytest.approx(0.4 + R, abs=2e-3)
     for _ in range(6):
         _drive(robot, rng.uniform(-1, 1, 2), 0.5)
-    rec = robot.recorded()
+    rec = robot.run_record().log
     clearance = robot.scene.clearance(rec["true_position"])
     assert clearance.min() >= R - 2e-3
     assert rec["contact"].any()
@@ -80,7 +80,7 @@ def test_free_space_tracking_and_double_integrator_like_motion():
     robot = MujocoRobot([], [0, 0], [1, 1], [0.2, 0.2], drive={"response_time": 0.05})
     robot.reset(seed=3)
     obs = _drive(robot, [0.5, 0.25], 0.6)
-    rec = robot.recorded()
+    rec = robot.run_record().log
     v_cmd = np.array([0.5, 0.25]) * 0.6
     np.testing.assert_allclose(rec["command_velocity"][-1], v_cmd, atol=1e-12)
     v_true = np.diff(rec["true_position"], axis=0)[-1] / 0.05
@@ -96,14 +96,14 @@ def test_detector_is_not_the_contact_list():
     robot = MujocoRobot([BOX], [0, 0], [1, 1], [0.3, 0.5], collision=deaf)
     robot.reset(seed=4)
     _drive(robot, [1.0, 0.0], 1.5)
-    rec = robot.recorded()
+    rec = robot.run_record().log
     assert rec["contact"].any() and not rec["reading"].any()
 
     jumpy = {"spike_rate": 50.0, "spike_sd": 20.0}
     robot = MujocoRobot([], [0, 0], [1, 1], [0.3, 0.5], collision=jumpy)
     robot.reset(seed=4)
     _drive(robot, [1.0, 0.0], 1.0)
-    rec = robot.recorded()
+    rec = robot.run_record().log
     assert rec["reading"].any() and not rec["contact"].any()
     m = detection_metrics(rec["detection_t"], rec["bump_start"], rec["bump_end"], 1.0)
     assert m["n_false_alarms"] == rec["detection_t"].size > 0
@@ -114,7 +114,7 @@ def test_seeded_runs_repeat_bit_for_bit():
         robot = MujocoRobot([BOX], [0, 0], [1, 1], [0.3, 0.45])
         robot.reset(seed=seed)
         _drive(robot, [1.0, 0.3], 1.0)
-        return robot.recorded()
+        return robot.run_record().log
 
     a, b, c = run(7), run(7), run(8)
     for key in a:
@@ -127,7 +127,7 @@ def test_reset_restarts_the_run():
     robot.reset(seed=0)
     _drive(robot, [1.0, 0.0], 0.5)
     obs = robot.reset(seed=0)
-    assert obs.t == 0.0 and robot.recorded()["t"].size == 0
+    assert obs.t == 0.0 and robot.run_record().log["t"].size == 0
     np.testing.assert_allclose(obs.position, [0.3, 0.45])
 
 
@@ -159,7 +159,7 @@ def test_length_scale_maps_domain_to_metres():
     robot.reset(seed=0)
     np.testing.assert_allclose(robot.data.qpos[0:2], [0.25, 0.5])
     _drive(robot, [1.0, 0.0], 3.0)
-    rec = robot.recorded()
+    rec = robot.run_record().log
     assert rec["true_position"][:, 0].max() <= 2.0 - R / 0.5 + 4e-3
     top = np.max(np.linalg.norm(np.diff(rec["true_position"], axis=0), axis=1)) / 0.05
     assert top <= robot.drive.max_speed / 0.5 * 1.05
@@ -172,7 +172,7 @@ def test_reading_placed_at_the_collision_event():
                             tracker={"predict": predict}, reading_position=reading_position)
         robot.reset(seed=1)
         _drive(robot, [1.0, 0.0], 2.0)
-        rec = robot.recorded()
+        rec = robot.run_record().log
         hit = rec["reading"] > 0
         assert hit.any() and rec["t"][hit][0] - rec["detection_t"][0] > 0.05
         return rec["position"][hit][0] - [0.6 - R, 0.5]

@@ -40,4 +40,4 @@ def test_sphero_scenario_builds_the_mujoco_robot(stage):
     for _ in range(20):
         obs = robot.step(np.array([1.0, 1.0]), s.robot.dt)
     assert obs.t == pytest.approx(1.0)
-    assert np.all(env.object_index(robot.recorded()["true_position"]) == -1)
+    assert np.all(env.object_index(robot.run_record().log["true_position"]) == -1)

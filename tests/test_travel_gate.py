@@ -8,7 +8,7 @@ from ergoloc.experiments.robots import ground_truth, make_robot
 from ergoloc.experiments.scenario import load_scenario, scenario_from_dict
 from ergoloc.world.environment import Environment
 from ergoloc.world.kinematic import KinematicRobot
-from ergoloc.world.robot import Observation, Robot
+from ergoloc.world.robot import Observation, Robot, RobotDescription, RunRecord
 from ergoloc.world.sensor import ContactSensor
 from ergoloc.world.shapes import Circle
 from ergoloc.world.travel_gate import TravelGatedRobot
@@ -17,9 +17,10 @@ from ergoloc.world.travel_gate import TravelGatedRobot
 class ScriptedRobot:
     """Replays fixed sample positions and readings, one chunk per step, and logs them."""
 
+    description = RobotDescription(n_control=2)
+
     def __init__(self, chunks):
         self.chunks = chunks
-        self.scene = "scene"
 
     def reset(self, seed=None):
         self._i, self._log = 0, []
@@ -37,10 +38,10 @@ class ScriptedRobot:
     def close(self):
         self.closed = True
 
-    def recorded(self):
+    def run_record(self):
         y = np.asarray(self._log, dtype=int)
-        return {"t": np.arange(len(self._log)), "reading": y,
-                "contact_object": np.where(y == 1, 0, -1)}
+        return RunRecord(log={"t": np.arange(len(self._log)), "reading": y,
+                              "contact_object": np.where(y == 1, 0, -1)}, scene="scene")
 
 
 class FailingRobot(ScriptedRobot):
@@ -68,10 +69,10 @@ def test_free_readings_are_kept_per_distance_and_contacts_always():
     np.testing.assert_array_equal(second.sample_readings, [1, 1])
     np.testing.assert_allclose(second.sample_t, [1 + 3 / 6, 2.0])
     np.testing.assert_allclose(second.position, [0.05, 0.0])
-    log = robot.recorded()
+    log = robot.run_record().log
     assert log["reported"].tolist() == [False, False, False, True, False, False, False, True,
                                         False, False, False, False, True, False, False, True]
-    assert robot.scene == "scene"
+    assert robot.run_record().scene == "scene"
     robot.close()
     assert robot.robot.closed
 
@@ -96,7 +97,7 @@ def test_samples_logged_by_a_failed_step_are_marked_unreported():
     robot.step(np.zeros(2), 1.0)
     with pytest.raises(RuntimeError, match="connection lost"):
         robot.step(np.zeros(2), 1.0)
-    assert robot.recorded()["reported"].tolist() == [True] * 4 + [False] * 4
+    assert robot.run_record().log["reported"].tolist() == [True] * 4 + [False] * 4
 
 
 def test_recorded_is_absent_when_the_robot_keeps_no_log():
@@ -104,7 +105,7 @@ def test_recorded_is_absent_when_the_robot_keeps_no_log():
     inner = KinematicRobot(DoubleIntegrator(2, 1.0), env, ContactSensor(), [0, 0], [1, 1],
                            [0.1, 0.1], rng=np.random.default_rng(0))
     robot = TravelGatedRobot(inner, 0.01)
-    assert getattr(robot, "recorded", None) is None
+    assert robot.run_record().log == {}
     robot.reset(seed=0)
     total = 0
     last = np.array([0.1, 0.1])

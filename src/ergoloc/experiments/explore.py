@@ -39,7 +39,6 @@ import numpy as np
 from ergoloc.experiments.explore_stepper import ExploreStepper, exploration_target
 from ergoloc.experiments.metrics import model_scores, objects_found
 from ergoloc.experiments.robots import (
-    contact_margin,
     ground_truth,
     physics_record,
     run_conditions,
@@ -134,7 +133,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         stepper.run(progress)
         positions = stepper.sample_positions
         true_contact, objects = ground_truth(stepper.robot, scenario, "explore", positions)
-        margin = contact_margin(stepper.robot)
+        margin = stepper.robot.description.contact_margin
         physics = physics_record(stepper.robot, scenario.environment())
         conditions = run_conditions(stepper.robot, scenario, dry_run)
         motion = stepper.motion_metrics()

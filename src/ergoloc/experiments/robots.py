@@ -161,28 +161,6 @@ def _backend_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generat
     return RosRobot(**common, **options)
 
 
-def contact_margin(robot) -> float:
-    """How far outside an object the sensing point is when the sensor fires.
-
-    The kinematic ``overlap`` sensor fires inside objects (margin 0).  A rolling
-    robot that senses collisions never enters an object: its centre, the
-    tracked position, stops one body radius outside.  Stage 1 is scored
-    against the objects grown by this margin, the set the sensor can report.
-
-    Returns
-    -------
-    float
-        Margin in domain units.
-    """
-    margin = getattr(robot, "contact_margin", None)
-    if isinstance(margin, float):  # a hardware robot knows its own
-        return margin
-    body = getattr(robot, "body", None)
-    if body is None:
-        return 0.0
-    return float(body.radius) / float(robot.length_scale)
-
-
 def run_conditions(robot, scenario: Scenario, dry_run: bool = False) -> dict:
     """What a run's metrics add about how it ran: hardware, dry run, injected faults.
 
@@ -194,19 +172,18 @@ def run_conditions(robot, scenario: Scenario, dry_run: bool = False) -> dict:
         often the next step came too late and the watchdog stopped the
         robot) for a hardware robot, ``faults`` (the ``[faults]`` table)
         when any is configured, and ``pose_holds``, how often a stale pose
-        stopped the robot.
+        stopped a robot that has a pose to lose (see
+        :class:`~ergoloc.world.robot.RunRecord`).
     """
-    backend = scenario.robot.backend
+    record = robot.run_record()
     out: dict = {}
-    if backend in HARDWARE_BACKENDS:
-        watchdog = getattr(robot, "step_watchdog", None)
-        out.update(backend=backend, dry_run=bool(dry_run),
-                   late_step_stops=0 if watchdog is None else int(watchdog.pauses))
+    if robot.description.hardware:
+        out.update(backend=scenario.robot.backend, dry_run=bool(dry_run),
+                   late_step_stops=int(record.late_step_stops))
     if scenario.faults.any:
         out["faults"] = scenario.faults.model_dump()
-    hold = getattr(robot, "hold", None)
-    if out and hold is not None:
-        out["pose_holds"] = int(hold.holds)
+    if out and record.pose_holds is not None:
+        out["pose_holds"] = int(record.pose_holds)
     return out
 
 
@@ -227,21 +204,21 @@ def physics_record(robot, environment) -> dict | None:
     Returns
     -------
     dict or None
-        None for a robot without physics; else ``scene`` (the MuJoCo scene),
+        None for a robot without physics (no ``scene`` in its
+        :meth:`~ergoloc.world.robot.Robot.run_record`); else ``scene``,
         ``qpos`` (k, nq) and ``readings`` (k,) per sensor sample, and
         ``min_clearance``: the smallest distance between the robot's true
         surface and an object over the samples (negative: penetration), in
         domain units.
     """
-    scene = getattr(robot, "scene", None)
-    recorded = getattr(robot, "recorded", None)
-    if scene is None or not callable(recorded):
+    record = robot.run_record()
+    if record.scene is None:
         return None
-    log = recorded()
+    log = record.log
     true = log["true_position"]
-    clearance = (float(np.min(environment.signed_distance(true))) - contact_margin(robot)
-                 if len(true) else None)
-    return {"scene": scene, "qpos": log["qpos"], "readings": log["reading"],
+    margin = robot.description.contact_margin
+    clearance = float(np.min(environment.signed_distance(true))) - margin if len(true) else None
+    return {"scene": record.scene, "qpos": log["qpos"], "readings": log["reading"],
             "min_clearance": clearance}
 
 
@@ -278,14 +255,14 @@ def ground_truth(robot, scenario: Scenario, stage: str, positions: np.ndarray
     true_contact : ndarray of bool, shape (k,)
         Kinematic robot: the sensing point is inside an object.  Physics
         robot: MuJoCo reported a contact with an object since the previous
-        sample (walls excluded).  Hardware robot: the reported position is
-        within the robot's contact margin of an object of the scenario (the
+        sample (walls excluded), from its run record.  Hardware robot: the
+        reported position is within the contact margin plus the sample
+        travel of its description of an object of the scenario (the
         surveyed layout; moved by ``localize.theta`` in stage 2).
     object_index : ndarray of int, shape (k,)
         The object touched, -1 for none.
     """
-    recorded = getattr(robot, "recorded", None)
-    log = recorded() if callable(recorded) else {}
+    log = robot.run_record().log
     if "contact_object" in log:
         obj = np.asarray(log["contact_object"], dtype=int)
         if "reported" in log:
@@ -293,7 +270,8 @@ def ground_truth(robot, scenario: Scenario, stage: str, positions: np.ndarray
         obj = np.where(obj >= 0, obj, -1)
         return obj >= 0, obj
     environment = scenario.stage_world(stage)[0]
-    reach = contact_margin(robot) + float(getattr(robot, "sample_travel", 0.0))
+    description = robot.description
+    reach = description.contact_margin + description.sample_travel
     obj = _nearby_object(environment, positions, reach)
     return obj >= 0, obj
 

@@ -32,11 +32,10 @@ from collections.abc import Callable
 import numpy as np
 
 from ergoloc.experiments.controllers import InformedController
-from ergoloc.experiments.robots import contact_margin
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import control_steps
 from ergoloc.experiments.threads import ThreadLimit
-from ergoloc.names import HARDWARE_BACKENDS, MAX_FRAMES
+from ergoloc.names import MAX_FRAMES
 from ergoloc.validation import check_positive
 from ergoloc.world.escape import longest_stall
 from ergoloc.world.hardware.safety import exit_on_terminate
@@ -54,10 +53,14 @@ diameter (see :func:`~ergoloc.world.solid.solid_mask`)."""
 def solid_depth(scenario, robot) -> float:
     """Diameter of the solid disks of a stage's targets: the robot's with collision sensing.
 
-    0 (no mask) with overlap sensing, where the sensing point enters objects, and for a
-    robot whose body size is unknown.
+    Twice the contact margin of the robot's
+    :class:`~ergoloc.world.robot.RobotDescription`; 0 (no mask) with overlap
+    sensing, where the sensing point enters objects, and for a robot whose
+    body size is unknown (margin 0).
     """
-    return 2.0 * contact_margin(robot) if scenario.sensor.mode == "collision" else 0.0
+    if scenario.sensor.mode != "collision":
+        return 0.0
+    return 2.0 * robot.description.contact_margin
 
 
 def frame_indices(n: int) -> np.ndarray:
@@ -114,9 +117,10 @@ class StageStepper:
 
     @property
     def hardware(self) -> bool:
-        """Whether the robot is a hardware robot: then :meth:`run` turns ``SIGTERM`` into
-        ``SystemExit``, so that a terminated run stops the robot on its way out."""
-        return self.scenario.robot.backend in HARDWARE_BACKENDS
+        """Whether the robot is a hardware robot (its description says so): then :meth:`run`
+        turns ``SIGTERM`` into ``SystemExit``, so that a terminated run stops the robot on
+        its way out."""
+        return self.robot.description.hardware
 
     @property
     def done(self) -> bool:

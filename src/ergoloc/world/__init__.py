@@ -6,7 +6,8 @@
   or moved by ``g(theta)`` into the search space.
 - :mod:`~ergoloc.world.transform`: the SE(2) convention ``s_W = R(phi)(s_P - c_P) + t``.
 - :mod:`~ergoloc.world.sensor`: the sparse binary contact sensor with noise rates.
-- :mod:`~ergoloc.world.robot`: the ``Robot`` protocol and ``Observation``.
+- :mod:`~ergoloc.world.robot`: the ``Robot`` protocol, its ``Observation``,
+  ``RobotDescription`` and ``RunRecord``, and ``RobotWrapper``.
 - :mod:`~ergoloc.world.kinematic`: the kinematic simulated robot.
 
 Recommended import::
@@ -16,7 +17,14 @@ Recommended import::
 
 from ergoloc.world.environment import Environment, MovedEnvironment
 from ergoloc.world.kinematic import KinematicRobot
-from ergoloc.world.robot import Observation, Robot, RobotError
+from ergoloc.world.robot import (
+    Observation,
+    Robot,
+    RobotDescription,
+    RobotError,
+    RobotUsageError,
+    RunRecord,
+)
 from ergoloc.world.sensor import SENSOR_MODES, ContactSensor
 from ergoloc.world.shapes import (
     SHAPES,
@@ -49,7 +57,10 @@ __all__ = [
     "Polygon",
     "Rectangle",
     "Robot",
+    "RobotDescription",
     "RobotError",
+    "RobotUsageError",
+    "RunRecord",
     "Shape",
     "SolidShape",
     "Sphere",

@@ -33,8 +33,9 @@ watches what the robot actually does against what it is asked to do:
 
 The wrapper changes only the controls; observations pass through, with
 ``info["escapes"]`` (escapes started since reset) and ``info["escaping"]``
-added.  It works on any backend whose state starts with the position and,
-for a double integrator, continues with the velocity.
+added, and the description and run record are the wrapped robot's.  It
+works on any backend whose state starts with the position and, for a
+double integrator, continues with the velocity.
 
 :func:`longest_stall` is the measure of the result: the longest time the
 robot's centre stayed within a distance of where it was.
@@ -52,8 +53,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ergoloc.validation import check_interval, check_positive, check_positive_array
-from ergoloc.world.robot import Observation
+from ergoloc.validation import check_array, check_interval, check_positive, check_positive_array
+from ergoloc.world.robot import Observation, RobotWrapper
 
 TURNS = tuple(np.radians([90, -90, 45, -45, 135, -135, 180]))
 """Headings a blocked leg tries in turn, relative to its own (rad)."""
@@ -114,7 +115,7 @@ class EscapeSettings:
         check_positive_array("escape.gains", self.gains, (2,))
 
 
-class EscapingRobot:
+class EscapingRobot(RobotWrapper):
     """A robot that backs away and slides along an obstacle when it stops making progress.
 
     Parameters
@@ -133,7 +134,7 @@ class EscapingRobot:
     """
 
     def __init__(self, robot, u_max: float, settings: EscapeSettings | None = None):
-        self.robot = robot
+        super().__init__(robot)
         self.u_max = check_positive("u_max", u_max)
         self.settings = settings or EscapeSettings()
         self.escapes = 0
@@ -147,7 +148,7 @@ class EscapingRobot:
 
     def reset(self, seed: int | None = None) -> Observation:
         """Reset the wrapped robot and forget every stall."""
-        self._obs = self.robot.reset(seed)
+        self._obs = super().reset(seed)
         self.escapes = 0
         self._history, self._legs = [], []
         self._side = 1.0
@@ -155,9 +156,8 @@ class EscapingRobot:
 
     def step(self, u, duration: float) -> Observation:
         """Step the wrapped robot with ``u``, or with the escape control while escaping."""
-        if self._obs is None:
-            raise ValueError("reset: call reset() before step()")
-        u = np.asarray(u, dtype=float)
+        self._lifecycle.check_step()
+        u = check_array("u", u, (self.description.n_control,))
         applied = self._escape_control(u) if self._legs else u
         self._obs = self.robot.step(applied, duration)
         if self._legs:
@@ -165,15 +165,6 @@ class EscapingRobot:
         else:
             self._watch(u)
         return self._annotated(self._obs)
-
-    def close(self) -> None:
-        """Close the wrapped robot."""
-        self.robot.close()
-
-    def __getattr__(self, name: str):
-        if name == "robot" or name.startswith("__"):
-            raise AttributeError(name)
-        return getattr(self.robot, name)
 
     # ------------------------------------------------------------ internals
     def _annotated(self, obs: Observation) -> Observation:

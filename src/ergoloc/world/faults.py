@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from ergoloc.validation import check_generator, check_rate
 from ergoloc.world.sample_filter import SampleFilterRobot
 
 
@@ -31,7 +32,7 @@ class DropoutRobot(SampleFilterRobot):
     Parameters
     ----------
     robot : Robot
-        Any backend; other attributes are reached through the wrapper.
+        Any backend or another wrapper.
     dropout : float
         Probability that a sample is lost, in [0, 1).
     rng : numpy.random.Generator
@@ -39,11 +40,8 @@ class DropoutRobot(SampleFilterRobot):
     """
 
     def __init__(self, robot, dropout: float, rng: np.random.Generator):
-        value = float(dropout)
-        if not (math.isfinite(value) and 0.0 <= value < 1.0):
-            raise ValueError(f"dropout: must be in [0, 1), got {dropout!r}")
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
+        value = check_rate("dropout", dropout)
+        check_generator("rng", rng)
         super().__init__(robot)
         self.dropout = value
         self.rng = rng

@@ -29,12 +29,15 @@ import math
 import numpy as np
 
 from ergoloc.grids import as_box
-from ergoloc.validation import check_array, check_generator, check_instance, check_positive
-from ergoloc.world.robot import Observation
+from ergoloc.validation import (
+    check_array,
+    check_bounded,
+    check_generator,
+    check_instance,
+    check_positive,
+)
+from ergoloc.world.robot import Lifecycle, Observation, RobotDescription, RunRecord
 from ergoloc.world.sensor import ContactSensor
-
-_U_TOL = 1e-9
-"""Relative slack on ``|u| <= u_max`` for rounding in the controller."""
 
 _CLOCK_TOL = 1e-9
 """Relative slack on sample times against accumulated rounding of the clock."""
@@ -62,6 +65,12 @@ class KinematicRobot:
         only ever comes from a generator the caller chose.
     max_substep : float
         Longest integration sub-step in seconds, > 0.
+
+    Attributes
+    ----------
+    description : RobotDescription
+        ``n_control`` of the dynamics; contact margin and sample travel 0
+        (the sensing point enters objects and reads where it is).
     """
 
     def __init__(self, dynamics, environment, sensor: ContactSensor, lower, upper, x0_position,
@@ -100,6 +109,8 @@ class KinematicRobot:
         self._x: np.ndarray | None = None
         self._t = 0.0
         self._next_sample = 0
+        self._lifecycle = Lifecycle()
+        self.description = RobotDescription(n_control=dynamics.n_control)
 
     # --- state --------------------------------------------------------------------------------
     @property
@@ -110,17 +121,13 @@ class KinematicRobot:
     @property
     def state(self) -> np.ndarray:
         """Current state, shape ``(n,)`` (a copy)."""
-        self._require_reset()
+        self._lifecycle.check_step()
         return self._x.copy()
 
     @property
     def position(self) -> np.ndarray:
         """Current sensing-point position, shape ``(v,)``."""
         return self.state[self.dynamics.explore_index]
-
-    def _require_reset(self) -> None:
-        if self._x is None:
-            raise RuntimeError("reset: call reset() before stepping the robot")
 
     # --- Robot protocol -----------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> Observation:
@@ -132,6 +139,7 @@ class KinematicRobot:
             Reseeds the noise generator with ``default_rng(seed)``; without it
             the generator continues where it was.
         """
+        self._lifecycle.check_reset()
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         if self._rng is None:
@@ -140,6 +148,7 @@ class KinematicRobot:
         self._x = self.dynamics.initial_state(self.x0_position)
         self._t = 0.0
         self._next_sample = 1
+        self._lifecycle.start()
         pos = self._x[self.dynamics.explore_index][None, :]
         return self._observation(np.zeros(1), pos)
 
@@ -158,8 +167,8 @@ class KinematicRobot:
         Observation
             State at the end of the step and the sensor samples taken in it.
         """
-        self._require_reset()
-        u = self._check_control(u)
+        self._lifecycle.check_step()
+        u = check_bounded("u", u, self._u_max, "u_max", (self.dynamics.n_control,))
         dur = check_positive("duration", duration)
         t_end = self._t + dur
         rate = self.sensor.rate_hz
@@ -176,17 +185,15 @@ class KinematicRobot:
         self._next_sample = k_last + 1
         return self._observation(sample_t, positions)
 
+    def run_record(self) -> RunRecord:
+        """An empty record: the robot keeps no log, has no pose to lose and no watchdog."""
+        return RunRecord()
+
     def close(self) -> None:
-        """Nothing to release for a simulated robot."""
+        """Nothing to release for a simulated robot; afterwards it refuses to run."""
+        self._lifecycle.close()
 
     # --- internals ----------------------------------------------------------------------------
-    def _check_control(self, u) -> np.ndarray:
-        arr = check_array("u", u, (self.dynamics.n_control,))
-        if np.any(np.abs(arr) > self._u_max * (1.0 + _U_TOL)):
-            raise ValueError(f"u: must satisfy |u_i| <= u_max = {self._u_max.tolist()}, got "
-                             f"{arr.tolist()}")
-        return arr
-
     def _advance(self, u: np.ndarray, t_target: float) -> None:
         """Integrate up to time ``t_target`` in equal sub-steps with the walls applied."""
         span = t_target - self._t

@@ -48,15 +48,14 @@ class TravelGatedRobot(SampleFilterRobot):
     Parameters
     ----------
     robot : Robot
-        Any backend (kinematic, MuJoCo, hardware); other attributes are
-        reached through the wrapper.
+        Any backend (kinematic, MuJoCo, hardware) or another wrapper.
     min_travel : float
         Distance (domain units, > 0) the sensing point must move from the
         last kept reading before a free reading is kept again.
 
     Notes
     -----
-    ``recorded()`` marks the samples passed on (see
+    ``run_record().log["reported"]`` marks the samples passed on (see
     :class:`~ergoloc.world.sample_filter.SampleFilterRobot`).
     """
 

@@ -321,6 +321,6 @@ def dry_run_robot(backend: str, environment, lower, upper, x0, **kwargs):
         raise ValueError(f"backend: a dry run needs a hardware backend ('sphero' or 'ros'), got "
                          f"{backend!r}")
     api.attach(robot.transport)
-    floor.radius = robot.contact_margin
+    floor.radius = robot.description.contact_margin
     robot.floor = floor
     return robot

@@ -15,7 +15,7 @@ a :class:`Transport` (a Sphero over Bluetooth, a ROS robot over rosbridge):
 - The safety rules of :mod:`~ergoloc.world.hardware.safety` apply at every
   poll; on a violation the robot is stopped and
   :class:`~ergoloc.world.robot.RobotError` raised.  Everything recorded up to
-  then stays available from :meth:`RealtimeRobot.recorded`.  A stale pose
+  then stays available from :meth:`RealtimeRobot.run_record`.  A stale pose
   first only stops the robot (no sample is taken while it holds); the run
   goes on when a pose is back (:class:`~ergoloc.world.pose_hold.PoseHold`).
 - Every other way out of :meth:`~RealtimeRobot.reset` or
@@ -26,7 +26,8 @@ a :class:`Transport` (a Sphero over Bluetooth, a ROS robot over rosbridge):
   when a step overruns ``step_timeout``, also while a transport call hangs
   (the step then raises), and when the next step does not come within
   ``step_timeout`` of the previous one (the next step drives again; such
-  pauses are counted in ``step_watchdog.pauses``).
+  pauses are counted in ``step_watchdog.pauses``, the run record's
+  ``late_step_stops``).
 - A robot that cannot be reached at reset raises a one-line
   :class:`~ergoloc.world.robot.RobotError` ``"<name>: cannot reach the robot
   (...)"``.
@@ -47,6 +48,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from ergoloc.validation import check_box, check_interval, check_non_negative, check_positive
 from ergoloc.world.hardware.safety import (
     Clock,
     PoseWatchdog,
@@ -59,7 +61,7 @@ from ergoloc.world.hardware.safety import (
 from ergoloc.world.physics.drive import VelocityCommand
 from ergoloc.world.physics.tracker import AlphaBetaFilter
 from ergoloc.world.pose_hold import PoseHold
-from ergoloc.world.robot import Observation, RobotError
+from ergoloc.world.robot import Lifecycle, Observation, RobotDescription, RobotError, RunRecord
 
 _EPS_T = 1e-9
 
@@ -111,10 +113,7 @@ _FIELDS = ("t", "position", "velocity", "reading", "command_velocity", "pose_age
 def _geofence(box, margin: float) -> tuple[np.ndarray, np.ndarray] | None:
     if box is None:
         return None
-    lower, upper = (np.asarray(b, dtype=float) for b in box)
-    if lower.shape != (2,) or upper.shape != (2,) or np.any(lower >= upper):
-        raise ValueError(f"geofence: must be a box (lower (2,), upper (2,)) with lower < upper, "
-                         f"got {lower} - {upper}")
+    lower, upper = check_box(*box, names="geofence", dim=2)
     return lower - margin, upper + margin
 
 
@@ -146,6 +145,13 @@ class RealtimeRobot:
         Distance (domain units, >= 0) from the tracked position to an object
         when the robot touches it (its body radius); what stage 1 is scored
         against.
+
+    Attributes
+    ----------
+    description : RobotDescription
+        Controls of length 2, ``contact_margin``, a sample travel of
+        ``max_speed / rate_hz`` (a collision event is latched until the next
+        sample, placed where the robot is then), hardware.
     """
 
     def __init__(
@@ -163,16 +169,11 @@ class RealtimeRobot:
         geofence=None,
         contact_margin: float = 0.0,
     ):
-        if not (math.isfinite(rate_hz) and rate_hz > 0):
-            raise ValueError(f"rate_hz: must be > 0, got {rate_hz}")
-        if not (math.isfinite(poll_hz) and poll_hz >= rate_hz):
-            raise ValueError(f"poll_hz: must be >= rate_hz={rate_hz}, got {poll_hz}")
-        if not (math.isfinite(contact_margin) and contact_margin >= 0):
-            raise ValueError(f"contact_margin: must be >= 0, got {contact_margin}")
+        self.rate_hz = check_positive("rate_hz", rate_hz)
+        self.poll_period = 1.0 / check_interval("poll_hz", poll_hz, self.rate_hz, math.inf)
+        margin = check_non_negative("contact_margin", contact_margin)
         self.safety = as_safety_config(safety)
         self.transport = transport
-        self.rate_hz = float(rate_hz)
-        self.poll_period = 1.0 / float(poll_hz)
         self.clock = clock or SystemClock()
         self.command = VelocityCommand(max_speed, u_max, command_mode)
         self.filter = AlphaBetaFilter(alpha, beta)
@@ -180,7 +181,10 @@ class RealtimeRobot:
         self.hold = PoseHold(self.safety.pose_timeout, self.safety.resume_timeout)
         self.step_watchdog = StepWatchdog(self.clock, lambda: self.transport.stop())
         self.geofence = _geofence(geofence, self.safety.geofence_margin)
-        self.contact_margin = float(contact_margin)
+        self.description = RobotDescription(
+            n_control=2, contact_margin=margin,
+            sample_travel=self.command.max_speed / self.rate_hz, hardware=True)
+        self._lifecycle = Lifecycle()
         self._t0: float | None = None
         self._next_sample = 1
         self._events = 0
@@ -192,12 +196,6 @@ class RealtimeRobot:
     def name(self) -> str:
         """The transport's name."""
         return self.transport.name
-
-    @property
-    def sample_travel(self) -> float:
-        """Farthest the robot moves between two samples (domain units): how far from the
-        touch a latched collision reading can be placed."""
-        return self.command.max_speed / self.rate_hz
 
     # --------------------------------------------------------------- safety
     def _fail(self, reason: str):
@@ -281,10 +279,13 @@ class RealtimeRobot:
             fails, or after a stop when no pose arrives in time.
         """
         del seed
+        self._lifecycle.check_reset()
         self._failure = None
         self._connect()
         try:
-            return self._start()
+            obs = self._start()
+            self._lifecycle.start()
+            return obs
         except RobotError:
             raise
         except BaseException as err:  # an interrupt while waiting: stop, then propagate
@@ -371,13 +372,10 @@ class RealtimeRobot:
             After stopping the robot, for a rejected command (``u`` beyond
             its bound); the robot may be stepped again.
         """
-        if self._t0 is None:
-            raise ValueError("reset: call reset() before step()")
+        self._lifecycle.check_step()
         if self._failure is not None:
             raise RobotError(f"{self.name}: stopped after an earlier error ({self._failure})")
-        duration = float(duration)
-        if not (math.isfinite(duration) and duration > 0):
-            raise ValueError(f"duration: must be > 0, got {duration}")
+        duration = check_positive("duration", duration)
         try:
             self._check_watchdog()
             return self._step(u, duration)
@@ -431,7 +429,10 @@ class RealtimeRobot:
         A stop that fails because the link is already gone is not an error
         here: there is nothing left to stop through it.  After a failure
         (which the caller is reporting) a failing release is ignored too.
+        Closing again does nothing.
         """
+        if not self._lifecycle.close():
+            return
         self.step_watchdog.close()
         try:
             self.transport.stop()
@@ -443,19 +444,21 @@ class RealtimeRobot:
             if self._failure is None:
                 raise
 
-    def recorded(self) -> dict[str, np.ndarray]:
-        """Samples recorded since reset, also after a :class:`RobotError`.
+    def run_record(self) -> RunRecord:
+        """The run since reset, also after a :class:`RobotError`.
 
         Returns
         -------
-        dict of ndarray
+        RunRecord
+            ``pose_holds`` (stale poses that stopped the robot),
+            ``late_step_stops`` (``step_watchdog.pauses``) and the ``log``:
             ``t`` (k,), ``position`` (k, 2), ``velocity`` (k, 2) estimates,
             ``reading`` (k,), ``command_velocity`` (k, 2) and ``pose_age``
             (k,) seconds since the last new pose; domain units.  No sample is
             recorded while a stale pose holds the robot.
         """
         log = self._log
-        return {
+        arrays = {
             "t": np.asarray(log["t"], dtype=float),
             "position": np.asarray(log["position"], dtype=float).reshape(-1, 2),
             "velocity": np.asarray(log["velocity"], dtype=float).reshape(-1, 2),
@@ -463,3 +466,5 @@ class RealtimeRobot:
             "command_velocity": np.asarray(log["command_velocity"], dtype=float).reshape(-1, 2),
             "pose_age": np.asarray(log["pose_age"], dtype=float),
         }
+        return RunRecord(log=arrays, pose_holds=self.hold.holds,
+                         late_step_stops=self.step_watchdog.pauses)

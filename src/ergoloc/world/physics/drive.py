@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ergoloc.validation import check_array, check_choice, check_positive
+from ergoloc.validation import check_bounded, check_choice, check_positive
 
 COMMAND_MODES = ("integrate", "feedback")
 
@@ -108,10 +108,7 @@ class VelocityCommand:
 
     def check_control(self, u) -> np.ndarray:
         """Validate a control: shape (2,), finite, ``|u_i| <= u_max``."""
-        u = check_array("u", u, (2,))
-        if np.any(np.abs(u) > self.u_max * (1.0 + 1e-9)):
-            raise ValueError(f"u: components must satisfy |u_i| <= u_max={self.u_max}, got {u}")
-        return u
+        return check_bounded("u", u, self.u_max, "u_max", (2,))
 
     def update(self, u, dt: float, v_hat=None) -> np.ndarray:
         """Advance the command by ``u`` applied for ``dt`` seconds.

@@ -22,7 +22,7 @@ modelled the way the real system works:
    IMU-style detector (:mod:`~ergoloc.world.physics.collision`), evaluated
    at ``collision.imu_rate_hz``; reported collisions are latched until the
    next sensor sample.  MuJoCo's contact list is used only for the
-   ground-truth fields of :meth:`MujocoRobot.recorded`.
+   ground-truth fields of the log of :meth:`MujocoRobot.run_record`.
 4. Position.  A simulated overhead camera
    (:mod:`~ergoloc.world.physics.tracker`) with noise and latency; the state
    ``[position, velocity]`` given to the controller is its alpha-beta
@@ -60,7 +60,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ergoloc.validation import check_choice, check_generator, check_positive
+from ergoloc.validation import check_choice, check_generator, check_positive, check_settings
 from ergoloc.world.faults import check_outages, in_outage
 from ergoloc.world.physics.collision import CollisionConfig, CollisionDetector, body_frame
 from ergoloc.world.physics.drive import SpheroDrive, VelocityCommand, heading_speed
@@ -74,7 +74,7 @@ from ergoloc.world.physics.scene import (
 )
 from ergoloc.world.physics.tracker import OverheadTracker, TrackerConfig
 from ergoloc.world.pose_hold import PoseHold
-from ergoloc.world.robot import Observation
+from ergoloc.world.robot import Lifecycle, Observation, RobotDescription, RunRecord
 
 _EPS_T = 1e-9
 READING_POSITIONS = ("sample", "event")
@@ -91,19 +91,6 @@ def import_mujoco():
             "MujocoRobot needs MuJoCo: pip install 'ergoloc[physics]'"
         ) from err
     return mujoco
-
-
-def _config(cls, value, name: str):
-    if value is None:
-        return cls()
-    if isinstance(value, cls):
-        return value
-    if isinstance(value, Mapping):
-        try:
-            return cls(**value)
-        except TypeError as err:
-            raise ValueError(f"{name}: unknown setting ({err})") from err
-    raise ValueError(f"{name}: must be a {cls.__name__} or a mapping, got {type(value).__name__}")
 
 
 class MujocoRobot:
@@ -152,6 +139,15 @@ class MujocoRobot:
     pose_timeout : float
         Age (s) of the last tracker frame beyond which the robot is stopped
         until frames are back.
+
+    Attributes
+    ----------
+    description : RobotDescription
+        Controls of length 2; contact margin the body radius in domain units
+        (the tracked centre stops that far from an object); sample travel 0
+        (the log holds the true contacts).
+    scene : Scene
+        The MuJoCo scene (also in :meth:`run_record`).
     """
 
     def __init__(
@@ -185,10 +181,10 @@ class MujocoRobot:
                                              READING_POSITIONS)
         if rng is not None:
             check_generator("rng", rng)
-        self.collision_config = _config(CollisionConfig, collision, "collision")
-        self.tracker_config = _config(TrackerConfig, tracker, "tracker")
-        self.drive = _config(SpheroDrive, drive, "drive")
-        self.body = _config(SpheroBody, body, "body")
+        self.collision_config = check_settings("collision", collision, CollisionConfig)
+        self.tracker_config = check_settings("tracker", tracker, TrackerConfig)
+        self.drive = check_settings("drive", drive, SpheroDrive)
+        self.body = check_settings("body", body, SpheroBody)
         self.rate_hz = float(rate_hz)
         self.dt_physics = float(dt_physics)
         state0 = np.asarray(x0, dtype=float)
@@ -231,7 +227,9 @@ class MujocoRobot:
         self._torque_gain = (inertia + float(self.model.body_mass[self._body_id]) * r * r) / r
         self._rng_given = rng
         self.rng = rng
-        self._ready = False
+        self._lifecycle = Lifecycle()
+        self.description = RobotDescription(n_control=2,
+                                            contact_margin=self.body.radius / self.length_scale)
         self.detector = CollisionDetector(self.collision_config)
         self.tracker = OverheadTracker(self.tracker_config)
         self._reset_state()
@@ -281,6 +279,7 @@ class MujocoRobot:
             Seed of a fresh noise generator; without it the generator given
             to the constructor continues.
         """
+        self._lifecycle.check_reset()
         if seed is not None:
             self.rng = np.random.default_rng(seed)
         elif self._rng_given is None:
@@ -296,7 +295,7 @@ class MujocoRobot:
         self.detector.reset()
         self.tracker.reset(0.0, self._true_position())
         self.hold.reset()
-        self._ready = True
+        self._lifecycle.start()
         p = self.x0.copy()
         return Observation(t=0.0, state=np.r_[p, 0.0, 0.0], position=p)
 
@@ -438,8 +437,7 @@ class MujocoRobot:
             ``state = [tracked position, estimated velocity]`` (4,) and the
             sensor samples taken during the step.
         """
-        if not self._ready:
-            raise ValueError("reset: call reset() before step()")
+        self._lifecycle.check_step()
         n_steps = self._n_steps(duration)
         _, v_hat = self.tracker.estimate()
         v_d = self.command.update(u, float(duration), v_hat / self.length_scale)
@@ -476,17 +474,21 @@ class MujocoRobot:
         )
 
     def close(self) -> None:
-        """Nothing to release; the simulated robot simply stops."""
-        self._speed_cmd = 0.0
+        """Nothing to release; the simulated robot simply stops and refuses to run."""
+        if self._lifecycle.close():
+            self._speed_cmd = 0.0
 
     # ------------------------------------------------------------- records
-    def recorded(self) -> dict[str, np.ndarray]:
-        """Everything sampled since reset, ready for ``numpy.savez``.
+    def run_record(self) -> RunRecord:
+        """The run since reset: the log, the scene and the stale-pose holds.
 
         Returns
         -------
-        dict of ndarray
-            Per sensor sample (k rows): ``t``, ``position`` (k, 2) and
+        RunRecord
+            ``scene`` (the MuJoCo scene of the ``qpos`` rows), ``pose_holds``
+            (tracker outages that stopped the robot) and the ``log`` of
+            everything sampled, ready for ``numpy.savez``.  Per sensor sample
+            (k rows): ``t``, ``position`` (k, 2) and
             ``velocity`` (k, 2) as estimated from the tracker, ``reading``
             (detector), ``command_velocity`` (k, 2) ``v_d``, and ground truth
             from the physics: ``true_position`` (k, 2), ``contact`` (MuJoCo
@@ -516,4 +518,4 @@ class MujocoRobot:
         out["bump_end"] = bumps[:, 1]
         out["bump_object"] = bumps[:, 2].astype(int)
         out["bump_speed"] = bumps[:, 3]
-        return out
+        return RunRecord(log=out, scene=self.scene, pose_holds=self.hold.holds)

@@ -155,7 +155,7 @@ def render_animation(
     scene : Scene
         The scene the run was simulated in (``MujocoRobot.scene``).
     qpos : array_like, shape (k, nq)
-        Generalized positions per frame (``MujocoRobot.recorded()["qpos"]``).
+        Generalized positions per frame (``MujocoRobot.run_record().log["qpos"]``).
     path : str or Path
         Output GIF file.
     readings : array_like, shape (k,), optional
