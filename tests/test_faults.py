@@ -114,6 +114,15 @@ def test_dropout_and_travel_gate_stack_and_mark_what_was_reported():
         DropoutRobot(LoggingRobot(), 1.0, np.random.default_rng(0))
 
 
+def test_a_seeded_reset_repeats_the_losses():
+    robot = DropoutRobot(LoggingRobot(), 0.5, np.random.default_rng(0))
+    kept = []
+    for _ in range(2):
+        robot.reset(seed=4)
+        kept.append([robot.step(np.zeros(2), 1.0).sample_t.size for _ in range(20)])
+    assert kept[0] == kept[1] and 0 < sum(kept[0]) < 40
+
+
 def test_outage_intervals():
     assert check_outages([[3, 4], [1.0, 2.0]]) == [(1.0, 2.0), (3.0, 4.0)]
     assert in_outage([(1.0, 2.0)], 1.0) and not in_outage([(1.0, 2.0)], 2.0)

@@ -23,7 +23,11 @@ import math
 import numpy as np
 
 from ergoloc.validation import check_generator, check_rate
+from ergoloc.world.robot import Observation
 from ergoloc.world.sample_filter import SampleFilterRobot
+
+DROPOUT_BRANCH = 1
+"""Branch of a reset's seed that the losses draw from (the wrapped robot draws from the seed)."""
 
 
 class DropoutRobot(SampleFilterRobot):
@@ -36,7 +40,9 @@ class DropoutRobot(SampleFilterRobot):
     dropout : float
         Probability that a sample is lost, in [0, 1).
     rng : numpy.random.Generator
-        One uniform draw per sample.
+        One uniform draw per sample; ``reset(seed)`` replaces it with
+        ``default_rng(SeedSequence([seed, DROPOUT_BRANCH]))``, a stream
+        apart from the wrapped robot's, so that a seeded run repeats.
     """
 
     def __init__(self, robot, dropout: float, rng: np.random.Generator):
@@ -45,6 +51,13 @@ class DropoutRobot(SampleFilterRobot):
         super().__init__(robot)
         self.dropout = value
         self.rng = rng
+
+    def reset(self, seed: int | None = None) -> Observation:
+        """Reset the wrapped robot; with a seed, the losses restart from that seed too."""
+        obs = super().reset(seed)
+        if seed is not None:
+            self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), DROPOUT_BRANCH]))
+        return obs
 
     def _keep(self, positions: np.ndarray, readings: np.ndarray) -> np.ndarray:
         return self.rng.random(readings.shape[0]) >= self.dropout
