@@ -36,7 +36,13 @@ from ergoloc.validation import (
     check_instance,
     check_positive,
 )
-from ergoloc.world.robot import Lifecycle, Observation, RobotDescription, RunRecord
+from ergoloc.world.robot import (
+    NO_GENERATOR,
+    Lifecycle,
+    Observation,
+    RobotDescription,
+    RunRecord,
+)
 from ergoloc.world.sensor import ContactSensor
 
 _CLOCK_TOL = 1e-9
@@ -143,8 +149,7 @@ class KinematicRobot:
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         if self._rng is None:
-            raise ValueError("seed: the robot has no noise generator; pass rng= to the "
-                             "constructor or reset(seed=...)")
+            raise ValueError(NO_GENERATOR)
         self._x = self.dynamics.initial_state(self.x0_position)
         self._t = 0.0
         self._next_sample = 1

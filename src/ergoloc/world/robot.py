@@ -29,7 +29,8 @@ of calls with a :class:`Lifecycle`, so that misuse fails alike everywhere:
 before the first reset, ``"close: ..."`` for a call after :meth:`Robot.close`
 (which may itself be called again).  A bad control or duration raises
 ``ValueError`` through :mod:`ergoloc.validation` (``"u: ..."``,
-``"duration: ..."``).  :func:`ergoloc.world.check_robot.check_robot` checks
+``"duration: ..."``), a simulated robot built without a generator and
+reset without a seed one :data:`NO_GENERATOR`.  :func:`ergoloc.world.check_robot.check_robot` checks
 all of this on a robot.
 
 Recommended import::
@@ -50,6 +51,9 @@ from ergoloc.validation import check_integer, check_non_negative
 RESET_FIRST = "reset: call reset() before step()"
 #: The message of a reset or step after close.
 CLOSED = "close: the robot is closed; build a new one to run again"
+#: The message of a simulated robot's reset without a seed when it was built without a generator.
+NO_GENERATOR = ("seed: the robot has no noise generator; pass rng= to the constructor or "
+                "reset(seed=...)")
 
 
 class RobotError(RuntimeError):

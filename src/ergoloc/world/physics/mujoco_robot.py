@@ -74,7 +74,13 @@ from ergoloc.world.physics.scene import (
 )
 from ergoloc.world.physics.tracker import OverheadTracker, TrackerConfig
 from ergoloc.world.pose_hold import PoseHold
-from ergoloc.world.robot import Lifecycle, Observation, RobotDescription, RunRecord
+from ergoloc.world.robot import (
+    NO_GENERATOR,
+    Lifecycle,
+    Observation,
+    RobotDescription,
+    RunRecord,
+)
 
 _EPS_T = 1e-9
 READING_POSITIONS = ("sample", "event")
@@ -283,7 +289,7 @@ class MujocoRobot:
         if seed is not None:
             self.rng = np.random.default_rng(seed)
         elif self._rng_given is None:
-            raise ValueError("seed: required by reset() when the robot was built without rng")
+            raise ValueError(NO_GENERATOR)
         mj = self._mj
         mj.mj_resetData(self.model, self.data)
         self.data.qpos[0:2] = self.x0 * self.length_scale
