@@ -22,7 +22,12 @@ import math
 
 import numpy as np
 
+from ergoloc.validation import check_generator, check_rate
+from ergoloc.world.robot import Observation
 from ergoloc.world.sample_filter import SampleFilterRobot
+
+DROPOUT_BRANCH = 1
+"""Branch of a reset's seed that the losses draw from (the wrapped robot draws from the seed)."""
 
 
 class DropoutRobot(SampleFilterRobot):
@@ -31,22 +36,28 @@ class DropoutRobot(SampleFilterRobot):
     Parameters
     ----------
     robot : Robot
-        Any backend; other attributes are reached through the wrapper.
+        Any backend or another wrapper.
     dropout : float
         Probability that a sample is lost, in [0, 1).
     rng : numpy.random.Generator
-        One uniform draw per sample.
+        One uniform draw per sample; ``reset(seed)`` replaces it with
+        ``default_rng(SeedSequence([seed, DROPOUT_BRANCH]))``, a stream
+        apart from the wrapped robot's, so that a seeded run repeats.
     """
 
     def __init__(self, robot, dropout: float, rng: np.random.Generator):
-        value = float(dropout)
-        if not (math.isfinite(value) and 0.0 <= value < 1.0):
-            raise ValueError(f"dropout: must be in [0, 1), got {dropout!r}")
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
+        value = check_rate("dropout", dropout)
+        check_generator("rng", rng)
         super().__init__(robot)
         self.dropout = value
         self.rng = rng
+
+    def reset(self, seed: int | None = None) -> Observation:
+        """Reset the wrapped robot; with a seed, the losses restart from that seed too."""
+        obs = super().reset(seed)
+        if seed is not None:
+            self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), DROPOUT_BRANCH]))
+        return obs
 
     def _keep(self, positions: np.ndarray, readings: np.ndarray) -> np.ndarray:
         return self.rng.random(readings.shape[0]) >= self.dropout
