@@ -164,9 +164,8 @@ class ContainedPrior(BoxPrior):
             return compiled("inside_mass")(th, np.cos(th[:, 2]), np.sin(th[:, 2]),
                                            self.support, self.weights, self.centre,
                                            self.search_lower, self.search_upper)
-        moved = apply(th, self.support, self.centre)
-        inside = np.all((moved >= self.search_lower) & (moved <= self.search_upper), axis=2)
-        return inside @ self.weights
+        return inside_share(apply(th, self.support, self.centre), self.weights,
+                            self.search_lower, self.search_upper)
 
     def contains(self, theta) -> np.ndarray:
         """Whether poses are in the box and keep the environment inside W, bool (P,)."""
@@ -186,26 +185,46 @@ class ContainedPrior(BoxPrior):
         return out[:n]
 
 
+def inside_share(moved, weights, lower, upper) -> np.ndarray:
+    """Weight share of moved support points inside a box.
+
+    Parameters
+    ----------
+    moved : ndarray, shape (P, K, v)
+        The support points under each of ``P`` poses.
+    weights : ndarray, shape (K,)
+        Normalized weights of the points.
+    lower, upper : ndarray, shape (v,)
+        The box (W grown by the margin).
+
+    Returns
+    -------
+    ndarray, shape (P,)
+    """
+    inside = np.all((moved >= lower) & (moved <= upper), axis=2)
+    return inside @ weights
+
+
 def environment_support(values, lower, upper, level: float = 0.5, cells: int = 16
                         ) -> tuple[np.ndarray, np.ndarray]:
     """Weighted points of the likely-contact region of a gridded model.
 
     Cells with ``p >= b + level (max p - b)`` (``b`` the median p, the
     background) carry weight ``p - b``; they are pooled into at most
-    ``cells`` x ``cells`` blocks of the domain (weighted centroid, summed
+    ``cells`` blocks per axis of the domain (weighted centroid, summed
     weight) so that pose checks stay cheap.
 
     Parameters
     ----------
-    values : ndarray, shape (ny, nx)
-        The model's p grid (image convention).
-    lower, upper : array_like, shape (2,)
+    values : ndarray, shape (ny, nx) or (nz, ny, nx)
+        The model's p grid (image convention), in ``v = values.ndim`` dimensions.
+    lower, upper : array_like, shape (v,)
     level : float in (0, 1]
     cells : int >= 1
 
     Returns
     -------
-    points : ndarray, shape (K, 2)
+    points : ndarray, shape (K, v)
     weights : ndarray, shape (K,)
         Empty when the grid has no contrast (max p equal to the background).
     """
@@ -214,16 +233,16 @@ def environment_support(values, lower, upper, level: float = 0.5, cells: int = 1
     background = float(np.median(p))
     top = float(np.max(p))
     if not top > background:
-        return np.zeros((0, 2)), np.zeros(0)
+        return np.zeros((0, p.ndim)), np.zeros(0)
     keep = (p >= background + level * (top - background)).reshape(-1)
     pts = grid_points(lo, hi, p.shape)[keep]
     w = p.reshape(-1)[keep] - background
     block = np.floor((pts - lo) / (hi - lo) * cells).clip(0, cells - 1).astype(int)
-    key = block[:, 1] * cells + block[:, 0]
+    key = np.ravel_multi_index(tuple(block.T[::-1]), (cells,) * p.ndim)
     uniq, inv = np.unique(key, return_inverse=True)
     mass = np.bincount(inv, weights=w, minlength=uniq.size)
     centroid = np.stack([np.bincount(inv, weights=w * pts[:, d], minlength=uniq.size)
-                         for d in range(2)], axis=1) / mass[:, None]
+                         for d in range(p.ndim)], axis=1) / mass[:, None]
     return centroid, mass
 
 
