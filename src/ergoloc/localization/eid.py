@@ -5,13 +5,17 @@ model at ``s_bar = g(theta)^{-1} s``.  With ``Gamma(s_bar)`` the contact
 probability, the chain rule (paper Eq. 6-8) gives the Fisher information
 about theta of one reading at ``s``,
 
-    I(s, theta) = J^T I(s_bar) J,   J = d(g(theta)^{-1} s) / d theta   (2 x 3),
+    I(s, theta) = J^T I(s_bar) J,   J = d(g(theta)^{-1} s) / d theta   (v x k),
     I(s_bar)    = dGamma/ds_bar^T Sigma^{-1} dGamma/ds_bar,
 
 and the EID of paper Eq. 5 is the D-optimality measure of its
 expectation over the belief,
 
-    M(s)   = E_theta[ J^T I(s_bar) J ]  (3 x 3),     phi(s) = det M(s).
+    M(s)   = E_theta[ J^T I(s_bar) J ]  (k x k),     phi(s) = det M(s),
+
+with ``v = 2, k = 3`` in SE(2) and ``v = 3, k = 6`` in SE(3), where ``J``
+is taken in the local parametrization of :mod:`ergoloc.world.transform3`
+(translation, then a right rotation perturbation).
 
 Choices made here (all documented parameters):
 
@@ -27,10 +31,10 @@ Choices made here (all documented parameters):
 - Each ``J^T I J = g g^T / Sigma`` (``g = J^T dGamma/ds_bar``) has rank one,
   so ``det M`` vanishes when the belief concentrates (it is exactly 0 for a
   single particle).  It is regularized as
-  ``det(M + delta I)`` with ``delta = regularization * tr(M) / 3``; for a
+  ``det(M + delta I)`` with ``delta = regularization * tr(M) / k``; for a
   well-conditioned ``M`` this is ``det M (1 + O(regularization))``, for a rank
-  one ``M`` it is ``~ regularization^2 tr(M)^3 / 9``: the trace criterion, of the
-  same degree in ``M``.  ``M`` is first divided by the largest trace over the
+  one ``M`` it is ``~ regularization^(k-1) tr(M)^k / k^(k-1)``: the trace
+  criterion, of the same degree in ``M``.  ``M`` is first divided by the largest trace over the
   points so the determinant cannot under- or overflow.
 - The density returned for a set of points is normalized to mean 1 over the
   points (on a uniform grid, divide by the box area to integrate to one);
@@ -62,15 +66,16 @@ from ergoloc.validation import (
     check_positive_array,
     check_weights,
 )
-from ergoloc.world.transform import inverse, inverse_jacobian
 
 _BLOCK = 1 << 14
 
 
-def _belief_sample(particles, weights, n_samples: int, rng: np.random.Generator):
+def _belief_sample(particles, weights, n_samples: int, rng: np.random.Generator,
+                   pose_dim: int):
     th = np.asarray(particles, dtype=float)
-    if th.ndim != 2 or th.shape[1] != 3 or th.shape[0] == 0:
-        raise ValueError(f"particles: must have shape (P, 3) with P >= 1, got {th.shape}")
+    if th.ndim != 2 or th.shape[1] != pose_dim or th.shape[0] == 0:
+        raise ValueError(f"particles: must have shape (P, {pose_dim}) with P >= 1, got "
+                         f"{th.shape}")
     w = check_weights("weights", weights, th.shape[0])
     check_integer("n_samples", n_samples, 1)
     w = w / w.sum()
@@ -94,12 +99,13 @@ def expected_information_matrix(likelihood: ContactLikelihood, particles, weight
         the backend; on a 2-D :class:`~ergoloc.models.grid.GridModel` the
         compiled loop is used where the likelihood uses it
         (:mod:`ergoloc.localization.backends`).
-    particles : array_like, shape (P, 3)
-        Belief particles ``(t_x, t_y, phi)``.
+    particles : array_like, shape (P, k)
+        Belief particles: ``(t_x, t_y, phi)`` in SE(2), ``(t, r)`` in SE(3)
+        (the likelihood's ``pose_dim``).
     weights : array_like, shape (P,)
         Non-negative weights (normalized here).
-    points : array_like, shape (N, 2)
-        Search-space points s.
+    points : array_like, shape (N, v)
+        Search-space points s (the likelihood's ``dim``).
     rng : numpy.random.Generator
         Draws the particle subsample.
     n_samples : int
@@ -112,20 +118,20 @@ def expected_information_matrix(likelihood: ContactLikelihood, particles, weight
 
     Returns
     -------
-    ndarray, shape (N, 3, 3)
+    ndarray, shape (N, k, k)
         Symmetric positive semi-definite matrices, in units of
         1 / (length^2) for the translation block.
     """
     check_instance("likelihood", likelihood, ContactLikelihood)
-    pts = check_array("points", points, (None, 2))
-    theta, w = _belief_sample(particles, weights, n_samples, rng)
+    pts = check_array("points", points, (None, likelihood.dim))
+    theta, w = _belief_sample(particles, weights, n_samples, rng, likelihood.pose_dim)
     return _information_matrix(likelihood, theta, w, pts, sigma, variance_floor)
 
 
 def _information_matrix(likelihood: ContactLikelihood, theta: np.ndarray, w: np.ndarray,
                         pts: np.ndarray, sigma: float | None,
                         variance_floor: float) -> np.ndarray:
-    """``sum_j w_j J_j^T I J_j`` over the poses ``theta`` (m, 3), shape (N, 3, 3)."""
+    """``sum_j w_j J_j^T I J_j`` over the poses ``theta`` (m, k), shape (N, k, k)."""
     if sigma is not None:
         check_positive("sigma", sigma)
     check_interval("variance_floor", variance_floor, 0.0, 0.25, closed="right")
@@ -135,19 +141,23 @@ def _information_matrix(likelihood: ContactLikelihood, theta: np.ndarray, w: np.
             theta, np.cos(theta[:, 2]), np.sin(theta[:, 2]), w, pts, model.values,
             model.gradient, model.lower, model.upper, centre, likelihood.false_positive, gain,
             -1.0 if sigma is None else sigma ** 2, variance_floor)
-    out = np.zeros((pts.shape[0], 3, 3))
+    k = likelihood.pose_dim
+    out = np.zeros((pts.shape[0], k, k))
     step = max(1, _BLOCK // theta.shape[0])
     for j in range(0, pts.shape[0], step):
         block = pts[j:j + step]
-        p, grad = model_gradient(model, inverse(theta, block, centre))
+        p, grad = model_gradient(model, likelihood.to_model(theta, block))
         gamma = np.clip(likelihood.noisy_contact(p), 0.0, 1.0)
-        jac = inverse_jacobian(theta, block, centre)
-        g = gain * (jac[..., 0, :] * grad[..., 0:1] + jac[..., 1, :] * grad[..., 1:2])
+        jac = likelihood.to_model_jacobian(theta, block)
+        chain = jac[..., 0, :] * grad[..., 0:1]
+        for d in range(1, likelihood.dim):
+            chain = chain + jac[..., d, :] * grad[..., d:d + 1]
+        g = gain * chain
         var = (sigma ** 2 if sigma is not None
                else np.maximum(gamma * (1.0 - gamma), variance_floor))
         weighted = g * (w[:, None] / var)[..., None]
-        for a in range(3):
-            for b in range(a, 3):
+        for a in range(k):
+            for b in range(a, k):
                 out[j:j + step, a, b] = out[j:j + step, b, a] = np.einsum(
                     "sn,sn->n", weighted[..., a], g[..., b])
     return out
@@ -161,15 +171,20 @@ def _symmetric_det3(m: np.ndarray) -> np.ndarray:
     return a * (d * f - e * e) - b * (b * f - c * e) + c * (b * e - c * d)
 
 
+def _symmetric_det(m: np.ndarray) -> np.ndarray:
+    """Determinants of symmetric matrices ``(N, k, k)``, shape (N,): cofactors for k = 3."""
+    return _symmetric_det3(m) if m.shape[1] == 3 else np.linalg.det(m)
+
+
 def information_density_from_matrix(matrix, regularization: float = 1e-2) -> np.ndarray:
     """Regularized D-optimality ``det(M + delta I)``, normalized to mean 1.
 
     Parameters
     ----------
-    matrix : array_like, shape (N, 3, 3)
-        Expected information matrices ``M(s)``.
+    matrix : array_like, shape (N, k, k)
+        Expected information matrices ``M(s)``, ``k`` = 3 (SE(2)) or 6 (SE(3)).
     regularization : float
-        ``delta = regularization * tr(M) / 3``; in (0, 1].
+        ``delta = regularization * tr(M) / k``; in (0, 1].
 
     Returns
     -------
@@ -177,8 +192,8 @@ def information_density_from_matrix(matrix, regularization: float = 1e-2) -> np.
         Finite, >= 0, mean 1 (uniform when every ``M`` is zero or non-finite).
     """
     m = np.asarray(matrix, dtype=float)
-    if m.ndim != 3 or m.shape[1:] != (3, 3):
-        raise ValueError(f"matrix: must have shape (N, 3, 3), got {m.shape}")
+    if m.ndim != 3 or m.shape[1:] not in ((3, 3), (6, 6)):
+        raise ValueError(f"matrix: must have shape (N, 3, 3) or (N, 6, 6), got {m.shape}")
     check_interval("regularization", regularization, 0.0, 1.0, closed="right")
     if m.shape[0] == 0:
         return np.zeros(0)
@@ -189,8 +204,9 @@ def information_density_from_matrix(matrix, regularization: float = 1e-2) -> np.
     if not top > 0:
         return np.ones(m.shape[0])
     m = m / top
-    delta = regularization * trace / top / 3.0
-    density = np.maximum(_symmetric_det3(m + delta[:, None, None] * np.eye(3)), 0.0)
+    k = m.shape[1]
+    delta = regularization * trace / top / float(k)
+    density = np.maximum(_symmetric_det(m + delta[:, None, None] * np.eye(k)), 0.0)
     total = float(np.sum(density))
     if not (np.isfinite(total) and total > 0):
         return np.ones(m.shape[0])
@@ -234,8 +250,8 @@ def expected_information_density(likelihood: ContactLikelihood, particles, weigh
         Finite, >= 0, mean 1 over the points.
     """
     check_instance("likelihood", likelihood, ContactLikelihood)
-    pts = check_array("points", points, (None, 2))
-    theta, w = _belief_sample(particles, weights, n_samples, rng)
+    pts = check_array("points", points, (None, likelihood.dim))
+    theta, w = _belief_sample(particles, weights, n_samples, rng, likelihood.pose_dim)
     if mode_window is None:
         labels = np.zeros(theta.shape[0], dtype=int)
     else:
@@ -260,17 +276,18 @@ def expected_information_grid(likelihood: ContactLikelihood, particles, weights,
 
     Parameters
     ----------
-    lower, upper : array_like, shape (2,)
+    lower, upper : array_like, shape (v,)
         The search-space box W.
     shape : tuple of int
-        Grid shape ``(n_y, n_x)`` (image convention of :mod:`ergoloc.grids`).
+        Grid shape ``(n_y, n_x)`` or ``(n_z, n_y, n_x)`` (image convention of
+        :mod:`ergoloc.grids`).
     **kwargs
         Passed to :func:`expected_information_density`.
 
     Returns
     -------
     ndarray, shape ``shape``
-        Density values with ``sum * cell_area = 1`` (midpoint rule).
+        Density values with ``sum * cell_volume = 1`` (midpoint rule).
     """
     lo, hi = as_box(lower, upper)
     pts = grid_points(lo, hi, shape)

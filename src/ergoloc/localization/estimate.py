@@ -21,6 +21,16 @@ the covariance is that of the whole belief about it, so it still reports
 the other modes' spread.  A belief that fits in one window gives the plain
 mean.
 
+**SE(3).**  Poses ``(t, r)`` (``r`` a rotation vector,
+:mod:`ergoloc.world.transform3`) are averaged by :func:`se3_estimate`: the
+translation linearly, the rotation as the unit quaternion ``q_bar``
+maximizing ``sum_i w_i (q_bar . q_i)^2``, the eigenvector of the largest
+eigenvalue of ``sum_i w_i q_i q_i^T`` (blind to the sign of each ``q_i``).
+Deviations are taken in the local parametrization,
+``d_i = (t_i - t_bar, log(R_bar^T R_i))``, and a mode's window tests the
+translation distance and the geodesic angle.  :func:`mode_estimate` and
+:func:`mode_labels` take either kind of pose (3 or 6 columns).
+
 Recommended import::
 
     from ergoloc.localization.estimate import mode_estimate, weighted_estimate
@@ -30,6 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.world import transform3
 from ergoloc.world.transform import wrap_angle
 
 
@@ -97,13 +108,71 @@ def _covariance_about(th: np.ndarray, w: np.ndarray, mean: np.ndarray) -> np.nda
     return 0.5 * (cov + cov.T)
 
 
+def _rotation_deviations(quaternions: np.ndarray, mean: np.ndarray) -> np.ndarray:
+    """``log(R_mean^T R_i)`` of quaternions ``(P, 4)`` about a mean ``(4,)``, shape (P, 3)."""
+    rel = transform3.quaternion_multiply(transform3.quaternion_conjugate(mean), quaternions)
+    return transform3.rotvec_from_quaternion(rel)
+
+
+def se3_estimate(particles, weights) -> tuple[np.ndarray, np.ndarray]:
+    """Mean SE(3) pose and covariance of a weighted particle set (module docstring).
+
+    Parameters
+    ----------
+    particles : array_like, shape (P, 6)
+        Poses ``(t, r)``.
+    weights : array_like, shape (P,)
+        Normalized non-negative weights.
+
+    Returns
+    -------
+    mean : ndarray, shape (6,)
+        Weighted mean translation and the rotation vector of the mean quaternion.
+    cov : ndarray, shape (6, 6)
+        ``sum_i w_i d_i d_i^T`` in the local parametrization.
+    """
+    th = np.asarray(particles, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    if th.ndim != 2 or th.shape[1] != 6 or w.shape != (th.shape[0],):
+        raise ValueError(f"particles: must have shape (P, 6) matching weights (P,), got "
+                         f"{th.shape} and {w.shape}")
+    q = transform3.quaternion_from_rotvec(th[:, 3:])
+    scatter = (q * w[:, None]).T @ q
+    q_bar = np.linalg.eigh(0.5 * (scatter + scatter.T))[1][:, -1]
+    mean = np.r_[w @ th[:, :3], transform3.rotvec_from_quaternion(q_bar)]
+    return mean, _se3_covariance_about(th, w, mean)
+
+
+def _se3_covariance_about(th: np.ndarray, w: np.ndarray, mean: np.ndarray) -> np.ndarray:
+    d = np.column_stack([th[:, :3] - mean[:3], _rotation_deviations(
+        transform3.quaternion_from_rotvec(th[:, 3:]), transform3.quaternion_from_rotvec(
+            mean[3:]))])
+    cov = (d * w[:, None]).T @ d
+    return 0.5 * (cov + cov.T)
+
+
+def _se3_window_members(centres: np.ndarray, particles: np.ndarray, window) -> np.ndarray:
+    """``(K, P)`` mask of SE(3) poses within a window (translation radius, geodesic angle):
+    the angle test is ``|q_c . q_p| >= cos(h / 2)``."""
+    d = centres[:, None, :3] - particles[None, :, :3]
+    near = np.einsum("kpi,kpi->kp", d, d) <= window[0] ** 2
+    if window[1] >= np.pi:
+        return near
+    qc = transform3.quaternion_from_rotvec(centres[:, 3:])
+    qp = transform3.quaternion_from_rotvec(particles[:, 3:])
+    return near & (np.abs(qc @ qp.T) >= np.cos(0.5 * window[1]))
+
+
 #: Candidate particles examined by :func:`mode_estimate`.
 MODE_CANDIDATES = 64
 
 
 def _window_members(centres: np.ndarray, particles: np.ndarray, window) -> np.ndarray:
     """``(K, P)`` mask: particle ``j`` lies within the window of centre ``k``
-    (``|wrap(a - b)| <= h`` is tested as ``cos(a - b) >= cos h``, for ``h < pi``)."""
+    (``|wrap(a - b)| <= h`` is tested as ``cos(a - b) >= cos h``, for ``h < pi``);
+    SE(3) poses (6 columns) by :func:`_se3_window_members`."""
+    if particles.shape[1] == 6:
+        return _se3_window_members(centres, particles, window)
     dx = centres[:, None, 0] - particles[None, :, 0]
     dy = centres[:, None, 1] - particles[None, :, 1]
     near = dx * dx + dy * dy <= window[0] ** 2
@@ -119,21 +188,24 @@ def mode_estimate(particles, weights, window) -> tuple[np.ndarray, np.ndarray]:
 
     Parameters
     ----------
-    particles : array_like, shape (P, 3)
+    particles : array_like, shape (P, k)
+        SE(2) poses (k = 3) or SE(3) poses (k = 6).
     weights : array_like, shape (P,)
         Normalized non-negative weights.
     window : tuple of float
-        Translation radius (length units) and angle half-width (rad) of a mode.
+        Translation radius (length units) and angle half-width (rad) of a
+        mode (in SE(3) the geodesic angle).
 
     Returns
     -------
-    mean : ndarray, shape (3,)
-    cov : ndarray, shape (3, 3)
+    mean : ndarray, shape (k,)
+    cov : ndarray, shape (k, k)
         ``sum_i w_i d_i d_i^T`` with ``d_i`` the deviations from ``mean``.
     """
     th = np.asarray(particles, dtype=float)
     w = np.asarray(weights, dtype=float)
-    mean, cov = weighted_estimate(th, w)
+    se3 = th.ndim == 2 and th.shape[1] == 6
+    mean, cov = (se3_estimate if se3 else weighted_estimate)(th, w)
     if np.all(_window_members(mean[None], th, window)[0] | (w == 0)):
         return mean, cov
     cdf = np.cumsum(w)
@@ -143,6 +215,9 @@ def mode_estimate(particles, weights, window) -> tuple[np.ndarray, np.ndarray]:
     best = int(np.argmax(members @ w))
     local = np.where(members[best], w, 0.0)
     local /= local.sum()
+    if se3:
+        mode = se3_estimate(th, local)[0]
+        return mode, _se3_covariance_about(th, w, mode)
     centre = th[idx[best], 2]
     mode = np.empty(3)
     mode[:2] = local @ th[:, :2]

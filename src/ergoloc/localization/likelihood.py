@@ -22,6 +22,11 @@ in blocks of at most ``max_block`` (pose, point) pairs to bound memory; on a
 2-D :class:`~ergoloc.models.grid.GridModel` it runs in a compiled loop when
 the extra ``fast`` is installed (:mod:`ergoloc.localization.backends`).
 
+The moved model's dimension follows the model's: a 2-D model is moved in
+SE(2) with poses ``(t_x, t_y, phi)`` (:mod:`ergoloc.world.transform`), a 3-D
+model in SE(3) with poses ``(t, r)``, ``r`` a rotation vector
+(:mod:`ergoloc.world.transform3`).
+
 Recommended import::
 
     from ergoloc.localization.likelihood import ContactLikelihood
@@ -32,26 +37,23 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.localization.backends import PARALLEL_WORK, compiled, use_compiled
-from ergoloc.localization.measurement import check_model, model_probability
+from ergoloc.localization.measurement import check_model, model_dim, model_probability
 from ergoloc.models.base import check_points
 from ergoloc.models.grid import GridModel
 from ergoloc.validation import check_integer, check_interval, check_noise_rates
 from ergoloc.world.sensor import contact_gain, reading_probability
-from ergoloc.world.transform import inverse
+from ergoloc.world import transform, transform3
+
+#: Per model dimension v: the pose dimension k, ``g(theta)^{-1} s`` and its Jacobian (v x k).
+POSE_MAPS = {2: (3, transform.inverse, transform.inverse_jacobian),
+             3: (6, transform3.inverse, transform3.inverse_jacobian)}
 
 
-def _as_theta(theta) -> np.ndarray:
-    th = np.asarray(theta, dtype=float)
-    if th.ndim != 2 or th.shape[1] != 3:
-        raise ValueError(f"theta: must have shape (P, 3), got {th.shape}")
-    return th
-
-
-def _as_points(points) -> np.ndarray:
-    pts = np.asarray(points, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ValueError(f"points: must have shape (N, 2), got {pts.shape}")
-    return pts
+def _as_array(name: str, value, width: int, rows: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise ValueError(f"{name}: must have shape ({rows}, {width}), got {arr.shape}")
+    return arr
 
 
 def as_readings(readings, n: int) -> np.ndarray:
@@ -85,6 +87,13 @@ class ContactLikelihood:
         Implementation of :meth:`log_prob` and :meth:`log_likelihood` on a
         2-D :class:`~ergoloc.models.grid.GridModel` (other models always use
         numpy); see :mod:`ergoloc.localization.backends`.
+
+    Attributes
+    ----------
+    dim : int
+        Dimension v of the model and of the search-space points (2 or 3).
+    pose_dim : int
+        Dimension k of a pose theta: 3 in SE(2), 6 in SE(3).
     """
 
     def __init__(self, model, false_positive: float = 0.0, false_negative: float = 0.0,
@@ -95,6 +104,8 @@ class ContactLikelihood:
         self.eps = check_interval("eps", eps, 0.0, 0.5, closed="neither")
         self.max_block = check_integer("max_block", max_block, 1)
         self.model = model
+        self.dim = model_dim(model)
+        self.pose_dim, self._inverse, self._inverse_jacobian = POSE_MAPS[self.dim]
         self.centre = np.asarray(model.centre, dtype=float)
         self.backend = backend
         self._compiled = (use_compiled(backend) and isinstance(model, GridModel)
@@ -145,24 +156,38 @@ class ContactLikelihood:
         m = self.model
         return (m.values, m.lower, m.upper, self.centre, self.false_positive, self.gain, self.eps)
 
+    def to_model(self, theta, points) -> np.ndarray:
+        """``s_bar = g(theta)^{-1} s`` for poses ``(P, k)`` and points ``(N, v)``: (P, N, v)."""
+        return self._inverse(theta, points, self.centre)
+
+    def to_model_jacobian(self, theta, points) -> np.ndarray:
+        """``d s_bar / d theta``, shape (P, N, v, k) (SE(3): in the local parametrization
+        of :mod:`ergoloc.world.transform3`)."""
+        return self._inverse_jacobian(theta, points, self.centre)
+
+    def _as_theta(self, theta) -> np.ndarray:
+        return _as_array("theta", theta, self.pose_dim, "P")
+
+    def _as_points(self, points) -> np.ndarray:
+        return _as_array("points", points, self.dim, "N")
+
     def _contact_block(self, theta: np.ndarray, points: np.ndarray) -> np.ndarray:
-        return self.noisy_contact(model_probability(self.model, inverse(theta, points,
-                                                                        self.centre)))
+        return self.noisy_contact(model_probability(self.model, self.to_model(theta, points)))
 
     def prob_contact(self, theta, points) -> np.ndarray:
         """P(y = 1 | theta, x), clipped to ``[eps, 1 - eps]``.
 
         Parameters
         ----------
-        theta : array_like, shape (P, 3)
-        points : array_like, shape (N, 2)
+        theta : array_like, shape (P, k)
+        points : array_like, shape (N, v)
             Search-space points x.
 
         Returns
         -------
         ndarray, shape (P, N)
         """
-        th, pts = _as_theta(theta), _as_points(points)
+        th, pts = self._as_theta(theta), self._as_points(points)
         out = np.empty((th.shape[0], pts.shape[0]))
         for rows, cols in self._blocks(th.shape[0], pts.shape[0]):
             out[rows, cols] = self._contact_block(th[rows], pts[cols])
@@ -173,8 +198,8 @@ class ContactLikelihood:
 
         Parameters
         ----------
-        theta : array_like, shape (P, 3)
-        points : array_like, shape (N, 2)
+        theta : array_like, shape (P, k)
+        points : array_like, shape (N, v)
         readings : array_like of {0, 1}, shape (N,)
 
         Returns
@@ -182,7 +207,7 @@ class ContactLikelihood:
         ndarray, shape (P, N)
             Values in ``[log(eps), log(1 - eps)]`` (NaN only if the model returns NaN).
         """
-        th, pts = _as_theta(theta), _as_points(points)
+        th, pts = self._as_theta(theta), self._as_points(points)
         y = as_readings(readings, pts.shape[0])
         if self._compiled:
             return compiled("log_prob")(*self._kernel_args(th, pts), y, *self._kernel_model())
@@ -197,8 +222,8 @@ class ContactLikelihood:
 
         Parameters
         ----------
-        theta : array_like, shape (P, 3)
-        points : array_like, shape (N, 2)
+        theta : array_like, shape (P, k)
+        points : array_like, shape (N, v)
         readings : array_like of {0, 1}, shape (N,)
         counts : array_like of int, shape (N,), optional
             Multiplicity ``c_n >= 0`` of each reading (default 1).
@@ -207,7 +232,7 @@ class ContactLikelihood:
         -------
         ndarray, shape (P,)
         """
-        th, pts = _as_theta(theta), _as_points(points)
+        th, pts = self._as_theta(theta), self._as_points(points)
         y = as_readings(readings, pts.shape[0])
         if counts is None:
             c = np.ones(pts.shape[0])

@@ -2,10 +2,12 @@
 
 The localization layer consumes any object with the attributes
 
-- ``lower``, ``upper``, ``centre`` : arrays of shape (2,), the model domain
-  (a box in P) and its centre ``c_P`` used by :mod:`ergoloc.world.transform`;
-- ``contact_likelihood(points (N, 2)) -> (N,)`` : p(y = 1 | s_bar);
-- ``contact_likelihood_gradient(points (N, 2)) -> (N, 2)`` : dp/ds_bar;
+- ``lower``, ``upper``, ``centre`` : arrays of shape (v,), ``v`` = 2 or 3, the
+  model domain (a box in P) and its centre ``c_P`` used by
+  :mod:`ergoloc.world.transform` (``v = 2``) and
+  :mod:`ergoloc.world.transform3` (``v = 3``);
+- ``contact_likelihood(points (N, v)) -> (N,)`` : p(y = 1 | s_bar);
+- ``contact_likelihood_gradient(points (N, v)) -> (N, v)`` : dp/ds_bar;
 - for contact-set proposals also ``values`` : the p grid in the image
   convention of :mod:`ergoloc.grids` over ``[lower, upper]``.
 
@@ -42,17 +44,27 @@ def check_model(model, *, need_grid: bool = False) -> None:
     for name in ("contact_likelihood", "contact_likelihood_gradient"):
         if not callable(getattr(model, name, None)):
             raise ValueError(f"model: must have a callable {name}(points)")
+    dim = model_dim(model)
     for name in ("lower", "upper", "centre"):
         value = getattr(model, name, None)
-        if value is None or np.shape(value) != (2,):
-            raise ValueError(f"model: {name} must be an array of shape (2,), got "
-                             f"{None if value is None else np.shape(value)}")
+        if value is None or np.shape(value) != (dim,):
+            raise ValueError(f"model: {name} must be an array of shape (2,) or (3,) like "
+                             f"lower, got {None if value is None else np.shape(value)}")
     if np.any(np.asarray(model.lower, dtype=float) >= np.asarray(model.upper, dtype=float)):
-        raise ValueError("model: lower must be < upper on both axes")
+        raise ValueError("model: lower must be < upper on every axis")
     if need_grid:
         values = getattr(model, "values", None)
-        if values is None or np.ndim(values) != 2:
-            raise ValueError("model: values must be a 2-D p grid (image convention)")
+        if values is None or np.ndim(values) != dim:
+            raise ValueError(f"model: values must be a {dim}-D p grid (image convention)")
+
+
+def model_dim(model) -> int:
+    """Dimension ``v`` of a model's frame P (the length of its ``lower``): 2 or 3."""
+    dim = int(np.size(getattr(model, "lower", ())))
+    if dim not in (2, 3):
+        raise ValueError(f"model: lower must be an array of shape (2,) or (3,), got "
+                         f"{np.shape(getattr(model, 'lower', None))}")
+    return dim
 
 
 def model_cell(model) -> float:
@@ -66,7 +78,7 @@ def inside_domain(model, points) -> np.ndarray:
 
     Parameters
     ----------
-    points : ndarray, shape (..., 2)
+    points : ndarray, shape (..., v)
 
     Returns
     -------
@@ -74,8 +86,7 @@ def inside_domain(model, points) -> np.ndarray:
     """
     lo = np.asarray(model.lower, dtype=float)
     hi = np.asarray(model.upper, dtype=float)
-    x, y = points[..., 0], points[..., 1]
-    return (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1])
+    return np.all((points >= lo) & (points <= hi), axis=-1)
 
 
 def model_probability(model, points) -> np.ndarray:
@@ -83,7 +94,7 @@ def model_probability(model, points) -> np.ndarray:
 
     Parameters
     ----------
-    points : ndarray, shape (..., 2)
+    points : ndarray, shape (..., v)
         Model-frame points ``s_bar``.
 
     Returns
@@ -91,7 +102,7 @@ def model_probability(model, points) -> np.ndarray:
     ndarray, shape (...)
         Values as returned by the model inside the domain (not clipped).
     """
-    flat = points.reshape(-1, 2)
+    flat = points.reshape(-1, points.shape[-1])
     p = np.asarray(model.contact_likelihood(flat), dtype=float).reshape(-1)
     return np.where(inside_domain(model, flat), p, 0.0).reshape(points.shape[:-1])
 
@@ -101,16 +112,16 @@ def model_gradient(model, points) -> tuple[np.ndarray, np.ndarray]:
 
     Parameters
     ----------
-    points : ndarray, shape (..., 2)
+    points : ndarray, shape (..., v)
 
     Returns
     -------
     p : ndarray, shape (...)
-    grad : ndarray, shape (..., 2)
+    grad : ndarray, shape (..., v)
     """
-    flat = points.reshape(-1, 2)
+    flat = points.reshape(-1, points.shape[-1])
     inside = inside_domain(model, flat)
     p = np.where(inside, np.asarray(model.contact_likelihood(flat), dtype=float).reshape(-1), 0.0)
-    grad = np.asarray(model.contact_likelihood_gradient(flat), dtype=float).reshape(-1, 2)
+    grad = np.asarray(model.contact_likelihood_gradient(flat), dtype=float).reshape(flat.shape)
     grad = np.where(inside[:, None], grad, 0.0)
     return p.reshape(points.shape[:-1]), grad.reshape(points.shape)
