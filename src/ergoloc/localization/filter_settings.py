@@ -42,8 +42,9 @@ class FilterSettings:
         Initial multiplier of the particle covariance in the random-walk
         proposal (> 0), adapted within [0.05, 3]; default 0.5.
     jitter_floor : tuple of float, optional
-        Smallest random-walk standard deviation per axis (> 0); default 1e-3 of the
-        prior box widths.
+        Smallest random-walk standard deviation per pose axis (> 0; 3 numbers in
+        SE(2), 6 in SE(3)); default 1e-3 of the prior box widths (of pi, or the
+        prior's largest angle, for each rotation axis).
     history_cell : float, optional
         Cell of the compact history (>= 0; 0 keeps exact positions); default 1/400 of
         the model domain's shorter side.
@@ -87,7 +88,7 @@ class FilterSettings:
     proposal_fraction: float = 0.3
     mh_steps: int = 3
     jitter_scale: float = 0.5
-    jitter_floor: tuple[float, float, float] | None = None
+    jitter_floor: tuple[float, ...] | None = None
     history_cell: float | None = None
     decorrelation: float | str | None = "model"
     mh_budget: int = 3_000_000
@@ -117,7 +118,8 @@ class FilterSettings:
         if self.decorrelation not in (None, "model"):
             check_positive("decorrelation", self.decorrelation)
         if self.jitter_floor is not None:
-            check_positive_array("jitter_floor", self.jitter_floor, (3,))
+            size = 6 if len(self.jitter_floor) == 6 else 3
+            check_positive_array("jitter_floor", self.jitter_floor, (size,))
         check_positive_array("global_resolution", self.global_resolution, (2,))
         check_positive_array("global_std", self.global_std, (2,))
         check_positive_array("estimate_window", self.estimate_window, (2,))

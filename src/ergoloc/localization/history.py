@@ -7,7 +7,7 @@ the likelihood of the whole history (paper Eq. 9 applied ``n`` times):
 
 A resample-move step needs this sum for new poses, so the history must be
 kept; at 20 Hz it grows by 1200 readings a minute.  Readings are therefore
-snapped to the centres of square cells of side ``cell_size`` in W and
+snapped to the centres of square (cubic in 3-D) cells of side ``cell_size`` in W and
 stored once per (cell, reading value) with a count ``c``:
 
     sum_n log p(y_n | theta, x_n)  ~=  sum_cells c_k log p(y_k | theta, x_k).
@@ -36,8 +36,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ergoloc.localization.measurement import model_cell
-from ergoloc.validation import check_array, check_non_negative, check_positive
+from ergoloc.localization.measurement import model_cell, model_dim
+from ergoloc.validation import check_array, check_choice, check_non_negative, check_positive
 
 
 class MeasurementHistory:
@@ -51,17 +51,20 @@ class MeasurementHistory:
     decorrelation : float, optional
         Side of the cells in which only the first reading of each value
         counts (> 0); default: every reading counts.
+    dim : int
+        Dimension v of the positions (2 or 3).
     """
 
-    def __init__(self, cell_size: float, decorrelation: float | None = None):
+    def __init__(self, cell_size: float, decorrelation: float | None = None, dim: int = 2):
         check_non_negative("cell_size", cell_size)
         if decorrelation is not None:
             check_positive("decorrelation", decorrelation)
+        self.dim = check_choice("dim", dim, (2, 3))
         self.cell_size = float(cell_size)
         self.decorrelation = None if decorrelation is None else float(decorrelation)
         self._seen: set[tuple] = set()
         self._index: dict[tuple, int] = {}
-        self._points = np.empty((16, 2))
+        self._points = np.empty((16, self.dim))
         self._readings = np.empty(16, dtype=bool)
         self._counts = np.empty(16, dtype=np.int64)
         self._size = 0
@@ -77,14 +80,14 @@ class MeasurementHistory:
         cell = extent / 400 if cell_size is None else cell_size
         if decorrelation == "model":
             decorrelation = model_cell(model) if hasattr(model, "values") else extent / 64
-        return cls(cell, decorrelation)
+        return cls(cell, decorrelation, model_dim(model))
 
     def __len__(self) -> int:
         return self._size
 
     @property
     def points(self) -> np.ndarray:
-        """Stored (snapped) positions, shape (H, 2)."""
+        """Stored (snapped) positions, shape (H, v)."""
         return self._points[: self._size]
 
     @property
@@ -102,11 +105,11 @@ class MeasurementHistory:
 
         Parameters
         ----------
-        points : ndarray, shape (N, 2)
+        points : ndarray, shape (N, v)
 
         Returns
         -------
-        ndarray, shape (N, 2)
+        ndarray, shape (N, v)
         """
         if self.cell_size == 0.0:
             return np.array(points, dtype=float)
@@ -117,7 +120,7 @@ class MeasurementHistory:
         if needed <= cap:
             return
         new = max(needed, 2 * cap)
-        self._points = np.concatenate([self._points, np.empty((new - cap, 2))])
+        self._points = np.concatenate([self._points, np.empty((new - cap, self.dim))])
         self._readings = np.concatenate([self._readings, np.empty(new - cap, dtype=bool)])
         self._counts = np.concatenate([self._counts, np.empty(new - cap, dtype=np.int64)])
 
@@ -130,18 +133,18 @@ class MeasurementHistory:
 
         Parameters
         ----------
-        points : array_like, shape (N, 2)
+        points : array_like, shape (N, v)
             Finite search-space positions of the readings.
         readings : array_like of bool, shape (N,)
 
         Returns
         -------
-        snapped : ndarray, shape (N, 2)
+        snapped : ndarray, shape (N, v)
             The positions the readings were stored at.
         counted : ndarray of bool, shape (N,)
             False for readings dropped by the decorrelation.
         """
-        pts = check_array("points", points, (None, 2))
+        pts = check_array("points", points, (None, self.dim))
         y = np.asarray(readings, dtype=bool)
         snapped = self.snap(pts)
         keys = np.floor(pts / self.cell_size).astype(np.int64) if self.cell_size else snapped
@@ -149,7 +152,7 @@ class MeasurementHistory:
         self._grow(self._size + int(counted.sum()))
         for key_xy, point, reading in zip(keys[counted].tolist(), snapped[counted],
                                           y[counted].tolist(), strict=True):
-            key = (key_xy[0], key_xy[1], reading)
+            key = (*key_xy, reading)
             k = self._index.get(key)
             if k is None:
                 k = self._size
@@ -169,7 +172,7 @@ class MeasurementHistory:
         cells = np.floor(points / self.decorrelation).astype(np.int64).tolist()
         out = np.zeros(len(points), dtype=bool)
         for i, (cell, reading) in enumerate(zip(cells, readings.tolist(), strict=True)):
-            key = (cell[0], cell[1], reading)
+            key = (*cell, reading)
             if key not in self._seen:
                 self._seen.add(key)
                 out[i] = True

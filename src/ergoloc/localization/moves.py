@@ -32,6 +32,16 @@ Kernels:
 - :class:`RecoveryMove`: independence proposals from ``(1 - f) p_0 + f q_c``
   (prior and contact set) when the particle set contradicts the data.
 
+SE(3) poses ``(t, r)`` (:mod:`ergoloc.world.transform3`) move on the group:
+:class:`SE3RandomWalkMove` draws ``delta ~ N(0, s^2 Sigma + diag(floor^2))``
+in the tangent space (``Sigma`` the particle covariance in the local
+parametrization) and proposes ``(t + delta_t, R exp([delta_r]_x))``, which is
+symmetric (the reverse move is ``-delta`` and the Haar measure is
+invariant); :class:`SE3ContactSetMove` takes the rotation as
+``R exp([sigma n]_x)``, ``n ~ N(0, I)``, or from the prior (probability 1/2
+each, symmetric on the prior's support).  The recovery kernel serves both
+groups; the global search is planar only.
+
 Recommended import::
 
     from ergoloc.localization.moves import ContactSetMove, GlobalMove, RandomWalkMove
@@ -43,7 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ergoloc.localization.estimate import weighted_estimate
+from ergoloc.localization.estimate import se3_estimate, weighted_estimate
 from ergoloc.localization.global_search import GlobalSearch, SearchResult
 from ergoloc.localization.history import MeasurementHistory
 from ergoloc.localization.mode_mixture import ModeMixture
@@ -51,6 +61,7 @@ from ergoloc.localization.prior import BoxPrior
 from ergoloc.localization.proposals import ContactProposal
 from ergoloc.localization.resampling import normalize_log_weights
 from ergoloc.models import GridModel
+from ergoloc.world import transform3
 from ergoloc.world.transform import wrap_angle
 
 _SCALE_RANGE = (0.05, 3.0)
@@ -63,7 +74,8 @@ class ParticleState:
 
     Attributes
     ----------
-    particles : ndarray, shape (P, 3)
+    particles : ndarray, shape (P, k)
+        SE(2) poses (k = 3) or SE(3) poses (k = 6).
     log_w : ndarray, shape (P,)
         Unnormalized log-weights.
     ll_contact, ll_free : ndarray, shape (P,)
@@ -91,7 +103,10 @@ class ParticleState:
         return self.ll_contact + self.ll_free
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray]:
-        """Weighted mean pose and covariance (circular in the angle)."""
+        """Weighted mean pose and covariance (circular in the angle; SE(3): quaternion mean,
+        local parametrization)."""
+        if self.particles.shape[1] == 6:
+            return se3_estimate(self.particles, self.weights)
         return weighted_estimate(self.particles, self.weights)
 
     def take(self, idx: np.ndarray) -> None:
@@ -110,7 +125,7 @@ class MoveContext:
     ----------
     prior : BoxPrior
     history : MeasurementHistory
-    last_contact : ndarray, shape (2,), or None
+    last_contact : ndarray, shape (v,), or None
         Latest contact reading (snapped), in W.
     """
 
@@ -193,7 +208,7 @@ class RandomWalkMove(Move):
 
     Parameters
     ----------
-    floor : ndarray, shape (3,)
+    floor : ndarray, shape (k,)
         Smallest standard deviation per axis.
     scale : float
         Initial multiplier ``s`` of the covariance.
@@ -265,6 +280,40 @@ class ContactSetMove(Move):
         phi = np.where(local, state.particles[idx, 2] + self._spread * rng.normal(size=m),
                        self.proposal.prior.sample_angle(m, rng))
         proposal, log_q_new = self.proposal.sample(self._contact, m, rng, phi=wrap_angle(phi))
+        log_q_old = self.proposal.log_point_density(state.particles[idx], self._contact)
+        return idx, proposal, log_q_old - log_q_new
+
+
+class SE3RandomWalkMove(RandomWalkMove):
+    """The random walk on SE(3): a Gaussian tangent step composed on the right
+    (module docstring); ``floor`` has shape (6,)."""
+
+    def propose(self, state, rng):
+        idx = np.arange(state.size)
+        delta = rng.normal(size=(state.size, 6)) @ self._chol.T
+        return idx, transform3.compose_right(state.particles, delta), np.zeros(state.size)
+
+
+class SE3ContactSetMove(ContactSetMove):
+    """Contact-set moves in SE(3): the rotation local or from the prior (module docstring),
+    the translation putting the latest contact on a model point drawn from ``q_s``."""
+
+    def calibrate(self, state, context, rng) -> bool:
+        ready = super().calibrate(state, context, rng)
+        _, cov = state.estimate()
+        spread = np.sqrt(max(float(np.trace(cov[3:, 3:])) / 3.0, 0.0))
+        self._spread = float(np.clip(spread, self.angle_floor, np.pi))
+        return ready
+
+    def propose(self, state, rng):
+        m = int(round(self.fraction * state.size))
+        idx = rng.choice(state.size, size=m, replace=False)
+        local = rng.random(m) < 0.5
+        current = transform3.quaternion_from_rotvec(state.particles[idx, 3:])
+        turned = transform3.quaternion_multiply(current, transform3.quaternion_from_rotvec(
+            self._spread * rng.normal(size=(m, 3))))
+        rotations = np.where(local[:, None], turned, self.proposal.prior.sample_rotation(m, rng))
+        proposal, log_q_new = self.proposal.sample(self._contact, m, rng, phi=rotations)
         log_q_old = self.proposal.log_point_density(state.particles[idx], self._contact)
         return idx, proposal, log_q_old - log_q_new
 
@@ -420,16 +469,21 @@ def make_moves(likelihood, prior: BoxPrior, settings, floor: np.ndarray) -> dict
     (:class:`~ergoloc.localization.filter_settings.FilterSettings`).
 
     Contact-set moves need the model's ``values`` grid; the global kernel a
-    frozen :class:`~ergoloc.models.grid.GridModel` and ``global_sweeps > 0``.
+    frozen planar :class:`~ergoloc.models.grid.GridModel` and ``global_sweeps > 0``;
+    SE(3) poses get the group's random walk and contact-set kernels.
     """
     model = likelihood.model
+    se3 = likelihood.pose_dim == 6
     contact = ContactProposal(model, prior) if hasattr(model, "values") else None
+    walk, contact_move = ((SE3RandomWalkMove, SE3ContactSetMove) if se3
+                          else (RandomWalkMove, ContactSetMove))
     moves: dict[str, Move] = {
-        "random_walk": RandomWalkMove(floor, settings.jitter_scale),
+        "random_walk": walk(floor, settings.jitter_scale),
         "recovery": RecoveryMove(prior, contact, settings.proposal_fraction)}
     if contact is not None:
-        moves["contact_set"] = ContactSetMove(contact, settings.proposal_fraction, floor[2])
-    if settings.global_sweeps and isinstance(model, GridModel):
+        moves["contact_set"] = contact_move(contact, settings.proposal_fraction,
+                                            float(np.min(floor[likelihood.dim:])))
+    if settings.global_sweeps and isinstance(model, GridModel) and not se3:
         search = GlobalSearch(likelihood, prior, resolution=settings.global_resolution)
         moves["global"] = GlobalMove(search, settings.global_std, settings.global_prior_share,
                                      settings.global_first, settings.global_period,

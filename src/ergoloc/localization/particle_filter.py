@@ -1,6 +1,7 @@
-"""SE(2) particle filter for a static environment pose (paper Sec. VI-B, Eq. 9).
+"""Particle filter for a static environment pose in SE(2) or SE(3) (paper Sec. VI-B, Eq. 9).
 
-theta = (t_x, t_y, phi) is static, so after ``n`` readings the target is
+theta = (t_x, t_y, phi) for a 2-D model, theta = (t, r) (``r`` a rotation
+vector, :mod:`ergoloc.world.transform3`) for a 3-D one, is static, so after ``n`` readings the target is
 ``pi_n(theta) ∝ p_0(theta) exp(L_n(theta))``, ``L_n`` the log-likelihood of
 the compact, decorrelated history (:mod:`ergoloc.localization.history`);
 every particle carries its ``L_n``.  This class only orchestrates: the prior
@@ -20,7 +21,14 @@ that leaves ``pi_n`` invariant, weights untouched), the settings are
    of ``mh_steps`` as fit in ``mh_budget``);
 4. **global moves** on their own schedule (:class:`~ergoloc.localization.moves.GlobalMove`):
    the certified global search of the whole history and independence
-   sweeps around its modes.
+   sweeps around its modes (planar only).
+
+In SE(3) the prior is :func:`~ergoloc.localization.prior3.se3_filter_prior`
+(a translation box and a uniform rotation ball, optionally contained), the
+moves compose on the group (:class:`~ergoloc.localization.moves.SE3RandomWalkMove`,
+:class:`~ergoloc.localization.moves.SE3ContactSetMove`) and the estimate
+averages rotations as quaternions
+(:func:`~ergoloc.localization.estimate.se3_estimate`).
 
 Recommended import::
 
@@ -37,18 +45,22 @@ from ergoloc.localization.history import MeasurementHistory
 from ergoloc.localization.likelihood import ContactLikelihood, as_readings
 from ergoloc.localization.moves import Move, MoveContext, ParticleState, make_moves, metropolis
 from ergoloc.localization.prior import filter_prior
+from ergoloc.localization.prior3 import se3_filter_prior
 from ergoloc.localization.resampling import effective_sample_size, systematic_resample
 from ergoloc.validation import check_array, check_generator, check_instance, check_integer
 
 
 class ParticleFilter:
-    """Particle filter over theta = (t_x, t_y, phi) made of interchangeable move kernels.
+    """Particle filter over theta made of interchangeable move kernels.
 
     Parameters
     ----------
     likelihood : ContactLikelihood
+        Its model's dimension sets the group: SE(2) poses ``(t_x, t_y, phi)``
+        for a 2-D model, SE(3) poses ``(t, r)`` for a 3-D one.
     prior_lower, prior_upper : array_like, shape (3,)
-        Uniform prior box; the angle range may be the whole circle.
+        Uniform prior box: SE(2) over ``(t_x, t_y, phi)``, the angle range
+        possibly the whole circle; SE(3) over the translation ``t``.
     n_particles : int
         Number of particles P >= 2.
     rng : numpy.random.Generator
@@ -57,13 +69,17 @@ class ParticleFilter:
         ``(lower, upper)`` of W: restrict the prior to poses that keep the
         model's environment inside it (needs the model's ``values``).
     settings : FilterSettings, optional
+    prior_max_angle : float, optional
+        SE(3) only: rotations within this geodesic angle of the identity
+        (rad, in (0, pi]); default uniform over SO(3).
     **overrides
         Fields of :class:`FilterSettings` (e.g. ``mh_steps=0``).
     """
 
     def __init__(self, likelihood: ContactLikelihood, prior_lower, prior_upper,
                  n_particles: int = 1000, *, rng: np.random.Generator, search_box=None,
-                 settings: FilterSettings | None = None, **overrides):
+                 settings: FilterSettings | None = None, prior_max_angle: float | None = None,
+                 **overrides):
         check_instance("likelihood", likelihood, ContactLikelihood)
         check_generator("rng", rng)
         check_integer("n_particles", n_particles, 2)
@@ -71,12 +87,15 @@ class ParticleFilter:
             **overrides)
         self.likelihood = likelihood
         model = likelihood.model
-        self.prior = filter_prior(model, prior_lower, prior_upper, search_box, cfg.support_level)
         self.rng = rng
+        self.prior, widths = self._make_prior(prior_lower, prior_upper, search_box,
+                                              prior_max_angle)
         self.n_particles = int(n_particles)
-        widths = np.r_[self.prior.upper[:2] - self.prior.lower[:2], self.prior.angle_width]
         self.jitter_floor = floor = (1e-3 * widths if cfg.jitter_floor is None
                                      else np.asarray(cfg.jitter_floor))
+        if floor.shape != widths.shape:
+            raise ValueError(f"jitter_floor: must have {widths.size} entries for these poses, "
+                             f"got {floor.size}")
         self._context = MoveContext(self.prior, MeasurementHistory.for_model(
             model, cfg.history_cell, cfg.decorrelation))
         self.moves = make_moves(likelihood, self.prior, cfg, floor)
@@ -86,10 +105,23 @@ class ParticleFilter:
         self._counts = dict(updates=0, resamples=0, collapse_recoveries=0)
         self._n_contacts = 0
 
+    def _make_prior(self, lower, upper, search_box, max_angle):
+        """The group's prior and its widths per pose axis (of the default jitter floor)."""
+        cfg, model = self.settings, self.likelihood.model
+        if self.likelihood.pose_dim == 3:
+            if max_angle is not None:
+                raise ValueError("prior_max_angle: only for SE(3) poses (a 3-D model)")
+            prior = filter_prior(model, lower, upper, search_box, cfg.support_level)
+            return prior, np.r_[prior.upper[:2] - prior.lower[:2], prior.angle_width]
+        prior = se3_filter_prior(model, lower, upper, max_angle, search_box, cfg.support_level,
+                                 rng=self.rng)
+        angle = np.pi if prior.max_angle is None else prior.max_angle
+        return prior, np.r_[prior.upper - prior.lower, np.full(3, angle)]
+
     # ------------------------------------------------------------------ state
     @property
     def particles(self) -> np.ndarray:
-        """Particles ``(t_x, t_y, phi)``, shape (P, 3) (a copy)."""
+        """Particles ``(t_x, t_y, phi)`` or ``(t, r)``, shape (P, k) (a copy)."""
         return self.state.particles.copy()
 
     @property
@@ -113,7 +145,8 @@ class ParticleFilter:
         return self._context.history
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray]:
-        """Weighted mean pose (circular mean angle) and covariance, shapes (3,), (3, 3)."""
+        """Weighted mean pose (circular mean angle; SE(3): quaternion mean) and covariance,
+        shapes (k,), (k, k)."""
         return self.state.estimate()
 
     def mode_estimate(self) -> tuple[np.ndarray, np.ndarray]:
@@ -122,11 +155,11 @@ class ParticleFilter:
         return mode_estimate(self.state.particles, self.weights, self.settings.estimate_window)
 
     def best_particle(self) -> np.ndarray:
-        """The particle of highest ``L_n``, shape (3,)."""
+        """The particle of highest ``L_n``, shape (k,)."""
         return self.state.particles[int(np.argmax(self.state.log_likelihood))].copy()
 
     def history_log_likelihood(self, theta, readings: bool | None = None) -> np.ndarray:
-        """``L_n(theta)``, shape (P,), for poses ``(P, 3)`` over the stored history (only its
+        """``L_n(theta)``, shape (P,), for poses ``(P, k)`` over the stored history (only its
         contacts, ``readings=True``, or free readings, ``False``, if asked)."""
         h = self.history
         keep = slice(None) if readings is None else h.readings == readings
@@ -180,11 +213,11 @@ class ParticleFilter:
 
         Parameters
         ----------
-        points : array_like, shape (N, 2)
+        points : array_like, shape (N, v)
             Search-space positions of the readings (N may be 0).
         readings : array_like of {0, 1}, shape (N,)
         """
-        pts = check_array("points", points, (None, 2))
+        pts = check_array("points", points, (None, self.likelihood.dim))
         y = as_readings(readings, pts.shape[0])
         if pts.shape[0] == 0:
             return

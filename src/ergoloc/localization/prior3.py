@@ -18,6 +18,12 @@ restricted, as in 2-D (:class:`~ergoloc.localization.prior.ContainedPrior`),
 to poses that keep at least ``min_mass`` of it inside the search space W
 grown by ``margin``; draws are then by rejection.
 
+Densities are with respect to Lebesgue measure in ``t`` times the Haar
+probability measure in ``R`` (total mass 1 over SO(3)): the rotation ball of
+angle ``a`` has mass ``(a - sin a) / pi``, so the prior's log density is
+``-log(box volume) - log((a - sin a) / pi) - log(f)``, ``f`` the share of
+the box and ball kept by the containment (estimated from draws).
+
 Recommended import::
 
     from ergoloc.localization.prior3 import SE3Prior, se3_filter_prior
@@ -40,6 +46,8 @@ from ergoloc.world import transform3
 
 #: Most rejection rounds of :meth:`SE3Prior.sample` before giving up.
 MAX_ROUNDS = 1000
+#: Draws that estimate the share of poses a contained prior keeps.
+FRACTION_DRAWS = 4096
 
 
 def sample_rotations(n: int, rng: np.random.Generator,
@@ -97,11 +105,15 @@ class SE3Prior:
         Slack of W in length units, >= 0.
     min_mass : float
         Share of the support weight that must stay inside, in (0, 1].
+    rng : numpy.random.Generator, optional
+        Draws that estimate the kept share (with ``support``; without it the
+        share is taken as 1).
     """
 
     def __init__(self, lower, upper, max_angle: float | None = None, *, support=None,
                  weights=None, centre=None, search_lower=None, search_upper=None,
-                 margin: float = 0.0, min_mass: float = 0.8):
+                 margin: float = 0.0, min_mass: float = 0.8,
+                 rng: np.random.Generator | None = None):
         self.lower, self.upper = check_box(lower, upper, names=("prior_lower", "prior_upper"),
                                            dim=3)
         if max_angle is not None:
@@ -117,6 +129,36 @@ class SE3Prior:
             self.centre = check_array("centre", centre, (3,))
             self.search_lower = check_array("search_lower", search_lower, (3,)) - margin
             self.search_upper = check_array("search_upper", search_upper, (3,)) + margin
+        self._log_ball = (0.0 if self.max_angle is None else
+                          -float(np.log((self.max_angle - np.sin(self.max_angle)) / np.pi)))
+        self.log_density = -float(np.log(np.prod(self.upper - self.lower))) + self._log_ball
+        self.fraction = 1.0
+        if self.support is not None and rng is not None:
+            draw = self._draw(FRACTION_DRAWS, rng)
+            self.fraction = max(float(np.mean(self.contains(draw))), 1.0 / FRACTION_DRAWS)
+        self.log_density -= float(np.log(self.fraction))
+
+    def sample_rotation(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n`` rotations of the prior (before containment), quaternions (n, 4)."""
+        return sample_rotations(n, rng, self.max_angle)
+
+    def log_rotation_pdf(self, theta) -> np.ndarray:
+        """Log Haar density of the prior's rotations at poses ``(P, 6)``, shape (P,)."""
+        th = np.asarray(theta, dtype=float)
+        if self.max_angle is None:
+            return np.zeros(th.shape[0])
+        inside = np.linalg.norm(th[:, 3:], axis=1) <= self.max_angle + 1e-12
+        return np.where(inside, self._log_ball, -np.inf)
+
+    def log_pdf(self, theta) -> np.ndarray:
+        """Log density of the prior at poses ``(P, 6)``, ``-inf`` outside it; shape (P,)."""
+        return np.where(self.contains(theta), self.log_density, -np.inf)
+
+    def _draw(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n`` poses from the box and the ball, before containment, shape (n, 6)."""
+        t = self.lower + (self.upper - self.lower) * rng.random((n, 3))
+        q = self.sample_rotation(n, rng)
+        return np.column_stack([t, transform3.rotvec_from_quaternion(q)])
 
     def contains(self, theta) -> np.ndarray:
         """Whether poses ``(P, 6)`` are in the prior's support, bool (P,)."""
@@ -142,16 +184,15 @@ class SE3Prior:
             m = n - out.shape[0]
             if m <= 0:
                 return out[:n]
-            t = self.lower + (self.upper - self.lower) * rng.random((2 * m + 8, 3))
-            q = sample_rotations(t.shape[0], rng, self.max_angle)
-            draw = np.column_stack([t, transform3.rotvec_from_quaternion(q)])
+            draw = self._draw(int(np.ceil(1.2 * m / self.fraction)) + 8, rng)
             out = np.concatenate([out, draw[self.contains(draw)]])
         raise ValueError("prior_lower: almost no pose of the prior keeps the learned "
                          "environment inside the search space")
 
 
 def se3_filter_prior(model, prior_lower, prior_upper, max_angle: float | None = None,
-                     search_box=None, support_level: float = 0.5) -> SE3Prior:
+                     search_box=None, support_level: float = 0.5,
+                     rng: np.random.Generator | None = None) -> SE3Prior:
     """The SE(3) filter's prior, contained in W when ``search_box`` is given.
 
     Parameters
@@ -166,6 +207,8 @@ def se3_filter_prior(model, prior_lower, prior_upper, max_angle: float | None = 
         ``(lower, upper)`` of W.
     support_level : float
         As in :func:`~ergoloc.localization.prior.environment_support`.
+    rng : numpy.random.Generator, optional
+        Estimates the share of poses the contained prior keeps.
     """
     if search_box is None:
         return SE3Prior(prior_lower, prior_upper, max_angle)
@@ -178,4 +221,4 @@ def se3_filter_prior(model, prior_lower, prior_upper, max_angle: float | None = 
     lo, hi = search_box
     return SE3Prior(prior_lower, prior_upper, max_angle, support=points, weights=weights,
                     centre=model.centre, search_lower=lo, search_upper=hi,
-                    margin=model_cell(model))
+                    margin=model_cell(model), rng=rng)

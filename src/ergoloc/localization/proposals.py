@@ -22,6 +22,13 @@ so the density of the drawn pose is exactly
 which is what makes these proposals usable inside Metropolis-Hastings
 moves and importance weights (see :mod:`ergoloc.localization.particle_filter`).
 
+In 3-D the angle is a rotation ``R`` (uniform over the prior's rotations
+with respect to the Haar measure, or supplied by the caller as
+quaternions), ``t = s_W - R (s_bar - c_P)``, and the density is
+``q(theta) = q_R(R) q_s(g(theta)^{-1} s_W)`` in the measure of
+:mod:`ergoloc.localization.prior3` (Lebesgue in ``t`` times the Haar
+probability in ``R``).
+
 Recommended import::
 
     from ergoloc.localization.proposals import ContactProposal
@@ -31,9 +38,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ergoloc.localization.measurement import check_model
+from ergoloc.localization.measurement import check_model, model_dim
 from ergoloc.localization.prior import BoxPrior
-from ergoloc.world.transform import inverse
+from ergoloc.world import transform, transform3
 
 
 class ContactProposal:
@@ -44,12 +51,14 @@ class ContactProposal:
     model : object
         Measurement model with a ``values`` p grid (image convention) over
         ``[lower, upper]`` and a ``centre``.
-    prior : BoxPrior
-        Supplies the angle arc for globally drawn angles.
+    prior : BoxPrior or SE3Prior
+        Supplies the angle arc (the rotations in 3-D) for globally drawn angles.
     """
 
     def __init__(self, model, prior: BoxPrior):
         check_model(model, need_grid=True)
+        self.dim = model_dim(model)
+        self._inverse = transform.inverse if self.dim == 2 else transform3.inverse
         values = np.clip(np.nan_to_num(np.asarray(model.values, dtype=float), nan=0.0), 0.0, None)
         self.lower = np.asarray(model.lower, dtype=float)
         self.upper = np.asarray(model.upper, dtype=float)
@@ -74,7 +83,7 @@ class ContactProposal:
 
         Returns
         -------
-        points : ndarray, shape (n, 2)
+        points : ndarray, shape (n, v)
         log_q_s : ndarray, shape (n,)
             ``log q_s`` at the points (the log density of their cells).
         """
@@ -82,9 +91,9 @@ class ContactProposal:
             raise ValueError("model: values has no positive entry; no contact proposals")
         cells = np.minimum(np.searchsorted(self._cdf, rng.random(n), side="right"),
                            self._cdf.size - 1)
-        row, col = np.divmod(cells, self._shape[1])
-        frac = rng.random((n, 2))
-        return self.lower + (np.stack([col, row], axis=1) + frac) * self._cell, self._log_q[cells]
+        index = np.stack(np.unravel_index(cells, self._shape)[::-1], axis=1)
+        frac = rng.random((n, self.dim))
+        return self.lower + (index + frac) * self._cell, self._log_q[cells]
 
     def sample(self, contact, n: int, rng: np.random.Generator,
                phi=None) -> tuple[np.ndarray, np.ndarray]:
@@ -92,20 +101,23 @@ class ContactProposal:
 
         Parameters
         ----------
-        contact : array_like, shape (2,)
+        contact : array_like, shape (v,)
             Search-space position of the contact reading.
         n : int
         rng : numpy.random.Generator
-        phi : array_like, shape (n,), optional
-            Angles to use; default uniform on the prior arc (drawn first).
+        phi : array_like, shape (n,) or (n, 4), optional
+            Angles to use (in 3-D rotations as unit quaternions); default
+            uniform on the prior arc (the prior's rotations), drawn first.
 
         Returns
         -------
-        theta : ndarray, shape (n, 3)
+        theta : ndarray, shape (n, 3) or (n, 6)
             May lie outside the prior box (callers reject those).
         log_q_s : ndarray, shape (n,)
             ``log q_s`` of the drawn model points (finite).
         """
+        if self.dim == 3:
+            return self._sample_se3(contact, n, rng, phi)
         angles = self.prior.sample_angle(n, rng) if phi is None else np.asarray(phi, dtype=float)
         s_bar, log_q_s = self.sample_model_points(n, rng)
         d = s_bar - self.centre
@@ -116,19 +128,29 @@ class ContactProposal:
         out[:, 2] = angles
         return out, log_q_s
 
+    def _sample_se3(self, contact, n: int, rng: np.random.Generator,
+                    rotations=None) -> tuple[np.ndarray, np.ndarray]:
+        q = self.prior.sample_rotation(n, rng) if rotations is None else rotations
+        s_bar, log_q_s = self.sample_model_points(n, rng)
+        rot = transform3.rotation_matrix(q)
+        t = np.asarray(contact, dtype=float) - np.einsum("nij,nj->ni", rot, s_bar - self.centre)
+        return np.column_stack([t, transform3.rotvec_from_quaternion(q)]), log_q_s
+
     def log_point_density(self, theta, contact) -> np.ndarray:
         """``log q_s(g(theta)^{-1} contact)``, ``-inf`` off the p > 0 cells; shape (P,)."""
-        s_bar = inverse(np.asarray(theta, dtype=float), np.asarray(contact, dtype=float)[None],
-                        self.centre)[:, 0]
+        s_bar = self._inverse(np.asarray(theta, dtype=float),
+                              np.asarray(contact, dtype=float)[None], self.centre)[:, 0]
         inside = np.all((s_bar >= self.lower) & (s_bar <= self.upper), axis=1)
         idx = np.floor((s_bar - self.lower) / self._cell).astype(np.int64)
-        col = np.clip(idx[:, 0], 0, self._shape[1] - 1)
-        row = np.clip(idx[:, 1], 0, self._shape[0] - 1)
-        return np.where(inside, self._log_q[row * self._shape[1] + col], -np.inf)
+        cell = np.ravel_multi_index(tuple(np.clip(idx[:, d], 0, self._shape[-1 - d] - 1)
+                                          for d in range(self.dim))[::-1], self._shape)
+        return np.where(inside, self._log_q[cell], -np.inf)
 
     def log_density(self, theta, contact) -> np.ndarray:
-        """Log density of :meth:`sample` with prior-arc angles, shape (P,)."""
+        """Log density of :meth:`sample` with prior-arc angles (prior rotations), shape (P,)."""
         th = np.asarray(theta, dtype=float)
+        if self.dim == 3:
+            return self.prior.log_rotation_pdf(th) + self.log_point_density(th, contact)
         on_arc = self.prior.contains_angle(th[:, 2])
         log_qphi = np.where(on_arc, -np.log(self.prior.angle_width), -np.inf)
         return log_qphi + self.log_point_density(th, contact)
