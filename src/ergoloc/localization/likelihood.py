@@ -41,8 +41,8 @@ from ergoloc.localization.measurement import check_model, model_dim, model_proba
 from ergoloc.models.base import check_points
 from ergoloc.models.grid import GridModel
 from ergoloc.validation import check_integer, check_interval, check_noise_rates
-from ergoloc.world.sensor import contact_gain, reading_probability
 from ergoloc.world import transform, transform3
+from ergoloc.world.sensor import contact_gain, reading_probability
 
 #: Per model dimension v: the pose dimension k, ``g(theta)^{-1} s`` and its Jacobian (v x k).
 POSE_MAPS = {2: (3, transform.inverse, transform.inverse_jacobian),

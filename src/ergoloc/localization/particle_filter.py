@@ -1,13 +1,14 @@
 """Particle filter for a static environment pose in SE(2) or SE(3) (paper Sec. VI-B, Eq. 9).
 
 theta = (t_x, t_y, phi) for a 2-D model, theta = (t, r) (``r`` a rotation
-vector, :mod:`ergoloc.world.transform3`) for a 3-D one, is static, so after ``n`` readings the target is
-``pi_n(theta) ∝ p_0(theta) exp(L_n(theta))``, ``L_n`` the log-likelihood of
-the compact, decorrelated history (:mod:`ergoloc.localization.history`);
-every particle carries its ``L_n``.  This class only orchestrates: the prior
-is :func:`~ergoloc.localization.prior.filter_prior`, the moves are the
-kernels of :mod:`ergoloc.localization.moves` (each a Metropolis-Hastings step
-that leaves ``pi_n`` invariant, weights untouched), the settings are
+vector, :mod:`ergoloc.world.transform3`) for a 3-D one, is static, so after
+``n`` readings the target is ``pi_n(theta) ∝ p_0(theta) exp(L_n(theta))``,
+``L_n`` the log-likelihood of the compact, decorrelated history
+(:mod:`ergoloc.localization.history`); every particle carries its ``L_n``.
+This class only orchestrates: the prior is
+:func:`~ergoloc.localization.prior.filter_prior`, the moves are the kernels
+of :mod:`ergoloc.localization.moves` (each a Metropolis-Hastings step that
+leaves ``pi_n`` invariant, weights untouched), the settings are
 :class:`~ergoloc.localization.filter_settings.FilterSettings`.
 :meth:`ParticleFilter.update`:
 

@@ -1,4 +1,4 @@
-"""Spatial rigid transforms g(theta) in SE(3), the 3-D counterpart of :mod:`ergoloc.world.transform`.
+"""Spatial rigid transforms g(theta) in SE(3), the 3-D twin of :mod:`ergoloc.world.transform`.
 
 Convention: ``theta = (t_x, t_y, t_z, r_x, r_y, r_z)``, a translation ``t``
 and a rotation vector ``r`` (axis times angle, ``|r| <= pi``), and g(theta)
