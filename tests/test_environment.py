@@ -112,7 +112,7 @@ def test_empty_environment():
     (lambda: Environment([Circle([0, 0], 1)], dim=3), "^dim:"),
     (lambda: Environment(["circle"]), "^shapes: entry 0 must be a Shape"),
     (lambda: MovedEnvironment(Environment([Sphere([0, 0, 0], 1)]), THETA, CENTRE),
-     "^environment: must be planar"),
+     r"^theta: must have shape \(6,\)"),
     (lambda: MovedEnvironment(paper_env(), [0.1, 0.2], CENTRE), "^theta:"),
     (lambda: MovedEnvironment(paper_env(), THETA, [0.5, np.nan]), "^centre:"),
     (lambda: paper_env().contains(np.zeros((3, 3))), "^points:"),

@@ -81,14 +81,25 @@ def test_paper_2d_is_the_contract():
     np.testing.assert_array_equal(moved.theta, [0.5, 0.6, -1.1])
 
 
-def test_paper_3d_has_a_torus_and_no_localization():
+def _without_localize(text: str, source: str):
+    return scenario_from_dict(_parse(text.split("[localize]")[0]), source)
+
+
+def test_paper_3d_has_a_torus_and_an_se3_localization():
     s = load_scenario("paper-3d")
-    assert s.dim == 3 and s.localize is None and s.explore.duration == 120.0
+    assert s.dim == 3 and s.explore.duration == 120.0
     assert any(isinstance(o, Torus) for o in s.shapes()) and len(s.objects) >= 3
     assert (s.explore.uniform_weight, s.explore.grid) == (0.75, 24)
     assert s.dynamics().n_state == 6
+    loc = s.localize
+    assert (len(loc.theta), loc.eid_grid, loc.particles, loc.duration) == (6, 24, 2000, 120.0)
+    moved = s.moved_environment()
+    assert moved.dim == 3
+    lo, hi = moved.bounds()
+    assert np.all(lo >= loc.search_lower) and np.all(hi <= loc.search_upper)
+    flat = _without_localize(PAPER_3D, "paper-3d")
     with pytest.raises(ScenarioError, match=r"^paper-3d: localize: .*no \[localize\]"):
-        s.moved_environment()
+        flat.moved_environment()
 
 
 def test_builders_make_runnable_robots():
@@ -206,17 +217,6 @@ BAD_2D = [
     ([("radius = 0.10", "radius = = 0.10")], "", "TOML syntax error"),
 ]
 
-LOCALIZE_3D = """
-[localize]
-duration = 60.0
-theta = [0.5, 0.5, 0.0]
-search_lower = [0.0, 0.0]
-search_upper = [1.0, 1.0]
-prior_lower = [0.0, 0.0, -3.14]
-prior_upper = [1.0, 1.0, 3.14]
-particles = 100
-x0 = [0.1, 0.1]
-"""
 
 BAD_3D = [
     ([('dynamics = "double_integrator"', 'dynamics = "unicycle"')], "robot.dynamics",
@@ -226,7 +226,13 @@ BAD_3D = [
      "'circle' is a 2-D shape but the domain is 3-D"),
     ([("minor_radius = 0.07", "minor_radius = 0.2")], "objects[0].minor_radius",
      "must be < major_radius"),
-    ([('learner = "svm"', 'learner = "svm"\n' + LOCALIZE_3D)], "localize", "needs a 2-D domain"),
+    ([("theta = [0.62, 0.58, 0.60, 0.3, -0.2, 1.4]", "theta = [0.5, 0.5, 0.0]")],
+     "localize.theta", "must have shape (6,)"),
+    ([("particles = 2000\n", "particles = 2000\nprior_max_angle = 4.0\n")],
+     "localize.prior_max_angle", "must be <= 3.14"),
+    ([("1.4]", "3.4]")], "localize.theta", "rotation angle be at most"),
+    ([("theta = [0.62, 0.58", "theta = [0.9, 0.58")], "localize.theta",
+     "moves objects[1] out of the search space"),
 ]
 
 
@@ -421,7 +427,7 @@ def test_bad_overrides_name_the_field(paper, kwargs, field):
 
 
 def test_localize_overrides_need_a_localize_section():
-    flat = load_scenario("paper-3d")
+    flat = _without_localize(PAPER_3D, "paper-3d")
     with pytest.raises(ScenarioError, match=r"^paper-3d: localize: .*no \[localize\]"):
         flat.with_overrides(particles=100)
     assert flat.with_overrides(explore_duration=1.0).explore.duration == 1.0

@@ -488,30 +488,42 @@ def _filter_table_schema(schema: dict) -> None:
     schema.update(properties=fields, additionalProperties=False)
 
 
+DEFAULT_EID_GRID = {2: 48, 3: 24}
+"""Default cells per axis of the stage-2 information density's grid, by dimension."""
+
+
 class LocalizeConfig(_Table):
-    """``[localize]``: stage 2 (localization of the moved environment), planar only."""
+    """``[localize]``: stage 2 (localization of the moved environment), in the domain's
+    dimension: SE(2) motions of a planar domain, SE(3) motions of a spatial one."""
 
     duration: float = Field(gt=0)
     """Simulated (or real) seconds of localization."""
     theta: list[float]
-    """True transform [t_x, t_y, phi] of the simulation, ``s_W = R(phi)(s_P - c_P) + t``
-    (``c_P`` the domain's centre); inside the prior box, and it keeps every object in W."""
+    """True transform of the simulation, ``s_W = R (s_P - c_P) + t`` (``c_P`` the domain's
+    centre): [t_x, t_y, phi] in 2-D; [t_x, t_y, t_z, r_x, r_y, r_z] in 3-D, ``r`` a rotation
+    vector (axis times angle, ``R = exp([r]x)``); inside the prior, and it keeps every object
+    in W."""
     search_lower: list[float]
-    """Lower corner [x, y] of the search space W."""
+    """Lower corner of the search space W ([x, y] or [x, y, z])."""
     search_upper: list[float]
-    """Upper corner [x, y] of W."""
+    """Upper corner of W."""
     prior_lower: list[float]
-    """Lower corner [t_x, t_y, phi] of the uniform prior box over theta."""
+    """Lower corner of the uniform prior box over theta: [t_x, t_y, phi] in 2-D; the
+    translation box [t_x, t_y, t_z] in 3-D."""
     prior_upper: list[float]
-    """Upper corner [t_x, t_y, phi] of the prior box."""
+    """Upper corner of the prior box."""
+    prior_max_angle: float | None = Field(default=None, gt=0, le=math.pi)
+    """3-D only: rotations within this geodesic angle (rad) of the identity; default uniform
+    over SO(3)."""
     particles: int = Field(ge=2)
     """Particles of the filter."""
     x0: list[float]
-    """Stage 2 start position [x, y] in W, outside every moved object."""
+    """Stage 2 start position in W, outside every moved object."""
     eid_period: float = Field(default=0.5, gt=0)
     """Seconds between recomputations of the expected information density."""
-    eid_grid: int = Field(default=48, ge=2)
-    """Cells per axis of the information density's grid over W."""
+    eid_grid: int | None = Field(default=None, ge=2)
+    """Cells per axis of the information density's grid over W; default 48 in 2-D, 24 in
+    3-D."""
     eid_modes: bool = True
     """Make the information density the mixture of the belief's modes' own densities, each
     weighted by its probability (``expected_information_density`` with ``mode_window`` the
@@ -539,12 +551,27 @@ class LocalizeConfig(_Table):
         """The particle filter's settings of ``[localize.filter]`` (defaults elsewhere)."""
         return FilterSettings.from_mapping(self.filter)
 
-    @model_validator(mode="after")
-    def _consistent(self):
+    def for_dimension(self, dim: int) -> LocalizeConfig:
+        """The section checked against a domain of dimension ``dim`` (2 or 3), with the
+        dimension's defaults filled in; raises ``ValueError`` naming the field."""
+        if dim == 2:
+            self._check_planar()
+        else:
+            self._check_spatial()
+        _check_length("x0", self.x0, dim)
+        if not _inside(self.x0, self.search_lower, self.search_upper):
+            raise ValueError(f"x0: must lie in the search space {self.search_lower} - "
+                             f"{self.search_upper}, got {self.x0}")
+        if self.eid_grid is not None:
+            return self
+        return self.model_copy(update={"eid_grid": DEFAULT_EID_GRID[dim]})
+
+    def _check_planar(self) -> None:
         _check_length("theta", self.theta, 3)
         _check_box("search_lower", "search_upper", self.search_lower, self.search_upper, 2)
         _check_box("prior_lower", "prior_upper", self.prior_lower, self.prior_upper, 3)
-        _check_length("x0", self.x0, 2)
+        if self.prior_max_angle is not None:
+            raise ValueError("prior_max_angle: only for a 3-D domain (SE(3) motions)")
         lo, hi = self.prior_lower, self.prior_upper
         tx, ty, phi = self.theta
         # The angle is periodic: some phi + 2 pi k must fall in [lo_phi, hi_phi].
@@ -552,10 +579,17 @@ class LocalizeConfig(_Table):
         if not (lo[0] <= tx <= hi[0] and lo[1] <= ty <= hi[1] and phi_k <= hi[2] + 1e-12):
             raise ValueError(f"theta: must lie inside the prior box {lo} - {hi} (the angle "
                              f"modulo 2 pi), got {self.theta}")
-        if not _inside(self.x0, self.search_lower, self.search_upper):
-            raise ValueError(f"x0: must lie in the search space {self.search_lower} - "
-                             f"{self.search_upper}, got {self.x0}")
-        return self
+
+    def _check_spatial(self) -> None:
+        _check_length("theta", self.theta, 6)
+        _check_box("search_lower", "search_upper", self.search_lower, self.search_upper, 3)
+        _check_box("prior_lower", "prior_upper", self.prior_lower, self.prior_upper, 3)
+        angle = math.sqrt(sum(r * r for r in self.theta[3:]))
+        top = math.pi if self.prior_max_angle is None else self.prior_max_angle
+        if not _inside(self.theta[:3], self.prior_lower, self.prior_upper) or angle > top + 1e-12:
+            raise ValueError(f"theta: its translation must lie inside the prior box "
+                             f"{self.prior_lower} - {self.prior_upper} and its rotation angle "
+                             f"be at most {top:g}, got {self.theta}")
 
 
 class Scenario(_Table):
@@ -582,7 +616,7 @@ class Scenario(_Table):
     explore: ExploreConfig
     """Stage 1, measurement model construction."""
     localize: LocalizeConfig | None = None
-    """Stage 2, localization of the moved environment (planar scenarios only; optional)."""
+    """Stage 2, localization of the moved environment (SE(2) in 2-D, SE(3) in 3-D; optional)."""
     faults: FaultsConfig = Field(default_factory=FaultsConfig)
     """Faults injected into the simulated backends (optional; none by default)."""
 
@@ -595,6 +629,15 @@ class Scenario(_Table):
             raise ValueError(f"must be non-empty and contain only letters, digits, '-', '_' and "
                              f"'.', got {value!r}")
         return value
+
+    @field_validator("localize")
+    @classmethod
+    def _localize_dimension(cls, value: LocalizeConfig | None,
+                            info: ValidationInfo) -> LocalizeConfig | None:
+        domain = info.data.get("domain")
+        if value is None:
+            return None
+        return value.for_dimension(2 if domain is None else domain.dim)
 
     @field_validator("explore")
     @classmethod
@@ -671,12 +714,9 @@ class Scenario(_Table):
 
     def _check_localize(self, env: Environment) -> None:
         loc = self.localize
-        if self.domain.dim != 2:
-            raise ValueError(f"localize: needs a 2-D domain (SE(2) motions), the domain is "
-                             f"{self.domain.dim}-D")
-        moved = env.transformed(loc.theta, self.domain.centre)
-        for i, s in enumerate(moved):
-            lo, hi = s.bounds()
+        moved = MovedEnvironment(env, loc.theta, self.domain.centre)
+        for i in range(len(moved)):
+            lo, hi = moved.shape_bounds(i)
             if not _box_inside(lo, hi, loc.search_lower, loc.search_upper):
                 raise ValueError(f"localize.theta: moves objects[{i}] out of the search space "
                                  f"{loc.search_lower} - {loc.search_upper} (moved bounding box "

@@ -8,11 +8,13 @@ individual penetrations), ``object_index`` the index of the first shape
 containing a point (-1 in free space) and ``occupancy`` the membership on a
 cell-centred grid in the image convention of :mod:`ergoloc.grids`.
 
-A :class:`MovedEnvironment` is a planar environment after the rigid motion
-``g(theta)`` of Sec. VI, ``s_W = R(phi)(s_P - c_P) + t``.  Queries at points
-of the search space W are answered by mapping them back to the model frame
-with ``g(theta)^{-1}`` (:func:`ergoloc.world.transform.inverse`); rigid
-motions preserve distances, so signed distances stay exact.
+A :class:`MovedEnvironment` is an environment after the rigid motion
+``g(theta)`` of Sec. VI, ``s_W = R(phi)(s_P - c_P) + t`` in the plane
+(:mod:`ergoloc.world.transform`) or ``s_W = R(r)(s_P - c_P) + t`` in space
+(:mod:`ergoloc.world.transform3`).  Queries at points of the search space W
+are answered by mapping them back to the model frame with
+``g(theta)^{-1}``, so no shape needs a moved form; rigid motions preserve
+distances, so signed distances stay exact.
 
 Recommended import::
 
@@ -27,8 +29,12 @@ import numpy as np
 
 from ergoloc.grids import grid_points
 from ergoloc.validation import check_array
+from ergoloc.world import transform3
 from ergoloc.world.shapes import Shape, as_points
 from ergoloc.world.transform import apply, inverse
+
+#: Cells per axis of the sampled bounding box of a moved 3-D shape.
+BOUNDS_GRID = 32
 
 
 class _Queries:
@@ -142,26 +148,23 @@ class Environment(_Queries):
 
 
 class MovedEnvironment(_Queries):
-    """A planar environment moved by ``g(theta)``, queried in the search space W.
+    """An environment moved by ``g(theta)``, queried in the search space W.
 
     Parameters
     ----------
     environment : Environment
-        The planar environment in the model frame P.
-    theta : array_like, shape (3,)
-        ``(t_x, t_y, phi)``: pose of the model domain's centre in W.
-    centre : array_like, shape (2,)
+        The environment in the model frame P, planar or spatial.
+    theta : array_like, shape (3,) or (6,)
+        ``(t_x, t_y, phi)`` in the plane, ``(t, r)`` (``r`` a rotation
+        vector) in space: pose of the model domain's centre in W.
+    centre : array_like, shape (v,)
         Centre ``c_P`` of the model domain.
     """
 
-    dim = 2
-
     def __init__(self, environment: Environment, theta, centre):
-        if environment.dim != 2:
-            raise ValueError(f"environment: must be planar for an SE(2) motion, got "
-                             f"{environment.dim}-D")
-        th = check_array("theta", theta, (3,))
-        ctr = check_array("centre", centre, (2,))
+        self.dim = environment.dim
+        th = check_array("theta", theta, (3 if self.dim == 2 else 6,))
+        ctr = check_array("centre", centre, (self.dim,))
         self.environment = environment
         self.theta = th
         self.centre = ctr
@@ -174,15 +177,18 @@ class MovedEnvironment(_Queries):
         return len(self.environment)
 
     def to_model(self, points) -> np.ndarray:
-        """Map search-space points ``(N, 2)`` to the model frame: ``g(theta)^{-1} s``."""
-        return inverse(self.theta, as_points(points, 2), self.centre)
+        """Map search-space points ``(N, v)`` to the model frame: ``g(theta)^{-1} s``."""
+        pts = as_points(points, self.dim)
+        if self.dim == 3:
+            return transform3.inverse(self.theta, pts, self.centre)
+        return inverse(self.theta, pts, self.centre)
 
     def contains(self, points) -> np.ndarray:
-        """Membership of W points ``(N, 2)`` in the moved objects, bool ``(N,)``."""
+        """Membership of W points ``(N, v)`` in the moved objects, bool ``(N,)``."""
         return self.environment.contains(self.to_model(points))
 
     def signed_distance(self, points) -> np.ndarray:
-        """Signed distance of W points ``(N, 2)`` to the moved objects, ``(N,)``."""
+        """Signed distance of W points ``(N, v)`` to the moved objects, ``(N,)``."""
         return self.environment.signed_distance(self.to_model(points))
 
     def object_index(self, points) -> np.ndarray:
@@ -190,12 +196,33 @@ class MovedEnvironment(_Queries):
         return self.environment.object_index(self.to_model(points))
 
     def outlines(self, n: int = 200) -> list[np.ndarray]:
-        """Outlines ``(n, 2)`` of the moved objects in W (counter-clockwise)."""
+        """Outlines ``(n, 2)`` of the moved objects in W (counter-clockwise; planar only)."""
         return [apply(self.theta, o, self.centre) for o in self.environment.outlines(n)]
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Exact bounding box ``(lo, hi)`` of the moved objects in W."""
-        return self.as_environment().bounds()
+        """Bounding box ``(lo, hi)`` of the moved objects in W: exact in the plane; in
+        space that of the objects' points on a grid of :data:`BOUNDS_GRID` cells per axis
+        of each object's box, grown by one cell diagonal (so it holds the objects)."""
+        if self.dim == 2:
+            return self.as_environment().bounds()
+        boxes = [self.shape_bounds(i) for i in range(len(self))]
+        return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+
+    def shape_bounds(self, index: int) -> tuple[np.ndarray, np.ndarray]:
+        """Bounding box ``(lo, hi)`` in W of the moved object ``index`` (3-D: see
+        :meth:`bounds`)."""
+        if self.dim == 2:
+            return self.environment[index].transformed(self.theta, self.centre).bounds()
+        shape = self.environment[index]
+        lo, hi = shape.bounds()
+        pts = grid_points(lo, hi, (BOUNDS_GRID,) * 3)
+        inside = pts[shape.contains(pts)]
+        pad = float(np.linalg.norm((hi - lo) / BOUNDS_GRID))
+        if inside.shape[0] == 0:
+            inside = 0.5 * (lo + hi)[None]
+            pad = 0.5 * float(np.linalg.norm(hi - lo))
+        moved = transform3.apply(self.theta, inside, self.centre)
+        return moved.min(axis=0) - pad, moved.max(axis=0) + pad
 
     def as_environment(self) -> Environment:
         """The equivalent environment with every shape moved into W."""
