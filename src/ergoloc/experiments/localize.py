@@ -8,9 +8,13 @@ Lemma 1 (Eq. 5) under the current belief becomes the ergodic controller's
 target (its phi_k by quadrature on a grid over W).  EER instead scores
 candidate points by the mutual information between the reading and theta.
 
+A 3-D scenario runs the same loop over SE(3) poses ``(t, r)`` (the 3-D
+model, the 3-D double integrator, the EID on a 3-D grid).
+
 The result holds the estimate over time, the pose errors against the true
 ``localize.theta`` (known only to the simulated world), the time to converge
-(first time after which the error stays within 0.05 and 0.1 rad), filter
+(first time after which the error stays within 0.05 and 0.1 rad, in 3-D
+0.05 and 0.15 rad of geodesic angle), filter
 diagnostics that tell a search failure (true pose far more likely than the
 estimate) from a model error, and snapshots for the paper's Fig. 5.
 
@@ -29,20 +33,27 @@ from pathlib import Path
 import numpy as np
 
 from ergoloc.experiments.localize_stepper import LocalizeStepper
-from ergoloc.experiments.metrics import SUCCESS_TOLERANCE, pose_errors, time_to_converge
+from ergoloc.experiments.metrics import pose_errors, success_tolerance, time_to_converge
 from ergoloc.experiments.robots import physics_record, run_conditions, write_physics_animation
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.threads import one_thread
 from ergoloc.localization import ParticleFilter
 from ergoloc.models import GridModel
-from ergoloc.viz import animate_localization, plot_error_vs_time, plot_localization_snapshots
+from ergoloc.viz import (
+    animate_localization,
+    plot_eid_slices,
+    plot_error_vs_time,
+    plot_localization_snapshots,
+)
 from ergoloc.world.transform import apply
 
 #: Times (s) at which errors are reported in the metrics, when within the run.
 CHECKPOINTS = (10.0, 20.0, 30.0, 60.0, 90.0, 120.0)
 #: Panels of the snapshot figure.
 N_SNAPSHOTS = 6
+#: Cells per axis of the true occupancy outlined in the 3-D figures.
+OCCUPANCY_GRID_3D = 60
 
 
 @dataclass
@@ -54,16 +65,17 @@ class LocalizeResult:
     scenario : Scenario
     controller : str
     seed : int
-    theta_true : ndarray, shape (3,)
+    theta_true : ndarray, shape (q,)
+        The true pose: q = 3 in 2-D, 6 (``t``, rotation vector) in 3-D.
     t : ndarray, shape (S,)
         Times of the control steps, s.
-    estimates : ndarray, shape (S, 3)
+    estimates : ndarray, shape (S, q)
         Filter estimate after each step.
     ess : ndarray, shape (S,)
-    positions : ndarray, shape (S, 2)
+    positions : ndarray, shape (S, v)
         Robot position after each step.
     sample_t, sample_positions, readings : ndarray
-        Every sensor sample, shapes (k,), (k, 2), (k,).
+        Every sensor sample, shapes (k,), (k, v), (k,).
     frames : list of dict
         ``t``, ``eid`` grid and ``particles`` (drawn belief) for figures.
     physics : dict or None
@@ -124,11 +136,13 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
         stepper.close()
     wall = time.perf_counter() - wall_start
 
+    theta_true = np.asarray(scenario.localize.theta, dtype=float)
     result = LocalizeResult(
-        scenario=scenario, controller=controller, seed=int(seed),
-        theta_true=np.asarray(scenario.localize.theta, dtype=float),
-        t=np.asarray(stepper.times), estimates=np.asarray(stepper.estimates).reshape(-1, 3),
-        ess=np.asarray(stepper.ess), positions=np.asarray(stepper.positions).reshape(-1, 2),
+        scenario=scenario, controller=controller, seed=int(seed), theta_true=theta_true,
+        t=np.asarray(stepper.times),
+        estimates=np.asarray(stepper.estimates).reshape(-1, theta_true.size),
+        ess=np.asarray(stepper.ess),
+        positions=np.asarray(stepper.positions).reshape(-1, scenario.dim),
         sample_t=stepper.sample_t, sample_positions=stepper.sample_positions,
         readings=stepper.readings, frames=stepper.frames, physics=physics,
         conditions=conditions)
@@ -151,8 +165,8 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
             checkpoints[f"{tc:g}"] = {"translation_error": float(trans[j]),
                                       "rotation_error": float(rot[j])}
     final_t, final_r = (float(trans[-1]), float(rot[-1])) if trans.size else (None, None)
-    success = (final_t is not None and final_t <= SUCCESS_TOLERANCE[0]
-               and final_r <= SUCCESS_TOLERANCE[1])
+    tolerance = success_tolerance(result.scenario.dim)
+    success = (final_t is not None and final_t <= tolerance[0] and final_r <= tolerance[1])
     ll_true = float(pf.history_log_likelihood(result.theta_true[None])[0])
     optimum = pf.global_optimum()
     return {
@@ -168,7 +182,7 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
         "translation_error": final_t,
         "rotation_error": final_r,
         "success": bool(success),
-        "time_to_converge_s": time_to_converge(result.t, trans, rot, *SUCCESS_TOLERANCE),
+        "time_to_converge_s": time_to_converge(result.t, trans, rot, *tolerance),
         "errors_at": checkpoints,
         "contacts": int(result.readings.sum()),
         "samples": int(result.readings.size),
@@ -203,6 +217,11 @@ def _figure_frames(result: LocalizeResult, frames: list) -> list:
             for f in frames]
 
 
+#: Columns of the pose estimate in ``estimates.csv``, by dimension.
+ESTIMATE_COLUMNS = {2: ["tx_est", "ty_est", "phi_est"],
+                    3: ["tx_est", "ty_est", "tz_est", "rx_est", "ry_est", "rz_est"]}
+
+
 def write_localize(result: LocalizeResult, out, *, figures: bool = True,
                    overwrite: bool = False) -> Path:
     """Write a stage 2 run directory.
@@ -211,21 +230,39 @@ def write_localize(result: LocalizeResult, out, *, figures: bool = True,
     ESS), ``trajectory.csv`` (``t``, position, ``y_meas`` per sensor
     sample) and, with ``figures``, ``localization.png`` (snapshots like the
     paper's Fig. 5), ``errors.png``, ``localize.gif`` and, for a physics run,
-    ``physics.gif``.  ``overwrite`` replaces an existing, non-empty ``out``
-    (see :mod:`~ergoloc.experiments.rundir`).
+    ``physics.gif``; a 3-D run draws ``errors.png`` and ``eid_slices.png``
+    (:func:`~ergoloc.viz.plot_eid_slices`) instead of the planar snapshots and
+    animation.  ``overwrite`` replaces an existing, non-empty ``out`` (see
+    :mod:`~ergoloc.experiments.rundir`).
     """
     trans, rot = result.errors
+    dim = result.scenario.dim
     with run_directory(out, overwrite=overwrite) as tmp:
         write_json(tmp / "metrics.json", result.metrics)
         write_csv(tmp / "estimates.csv",
-                  ["t", "tx_est", "ty_est", "phi_est", "translation_error", "rotation_error",
-                   "ess"],
+                  ["t", *ESTIMATE_COLUMNS[dim], "translation_error", "rotation_error", "ess"],
                   np.column_stack([result.t, result.estimates, trans, rot, result.ess]))
-        write_csv(tmp / "trajectory.csv", ["t", "x", "y", "y_meas"],
+        write_csv(tmp / "trajectory.csv", ["t", *"xyz"[:dim], "y_meas"],
                   np.column_stack([result.sample_t, result.sample_positions, result.readings]))
         if figures and result.t.size:
-            _localize_figures(result, tmp)
+            (_localize_figures if dim == 2 else _localize_figures_3d)(result, tmp)
     return Path(out)
+
+
+def _localize_figures_3d(result: LocalizeResult, tmp: Path) -> None:
+    sc = result.scenario
+    loc = sc.localize
+    trans, rot = result.errors
+    plot_error_vs_time(tmp / "errors.png", result.t, trans, rot,
+                       thresholds=success_tolerance(3),
+                       title=f"{sc.name}: pose error ({result.controller})")
+    picks = np.unique(np.linspace(0, len(result.frames) - 1, N_SNAPSHOTS).round().astype(int))
+    occupancy = sc.moved_environment().occupancy(loc.search_lower, loc.search_upper,
+                                                 (OCCUPANCY_GRID_3D,) * 3)
+    plot_eid_slices(tmp / "eid_slices.png", [result.frames[i] for i in picks],
+                    loc.search_lower, loc.search_upper, result.theta_true[:3], occupancy,
+                    result.positions, result.t,
+                    title=f"{sc.name}: {result.controller} localization")
 
 
 def _localize_figures(result: LocalizeResult, tmp: Path) -> None:
@@ -238,7 +275,7 @@ def _localize_figures(result: LocalizeResult, tmp: Path) -> None:
     plot_localization_snapshots(tmp / "localization.png", snapshots, loc.search_lower,
                                 loc.search_upper, true_outlines, result.positions, result.t,
                                 title=f"{sc.name}: {result.controller} localization")
-    plot_error_vs_time(tmp / "errors.png", result.t, trans, rot, thresholds=SUCCESS_TOLERANCE,
+    plot_error_vs_time(tmp / "errors.png", result.t, trans, rot, thresholds=success_tolerance(2),
                        title=f"{sc.name}: pose error ({result.controller})")
     animate_localization(tmp / "localize.gif", _figure_frames(result, result.frames),
                          loc.search_lower, loc.search_upper, true_outlines, result.positions,

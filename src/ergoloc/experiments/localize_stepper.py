@@ -51,7 +51,8 @@ class LocalizeStepper(StageStepper):
         Must have a ``[localize]`` section; its objects moved by
         ``localize.theta`` make the simulated world.
     model : GridModel
-        The measurement model learned in stage 1 (2-D).
+        The measurement model learned in stage 1, in the scenario's dimension
+        (2-D: SE(2) poses; 3-D: SE(3) poses).
     seed : int
     duration : float, optional
         Simulated seconds; default ``localize.duration``.
@@ -70,12 +71,13 @@ class LocalizeStepper(StageStepper):
     eid : ndarray or None
         The latest expected information density on the ``eid_grid`` grid
         over W (ergodic controller only).
-    estimate : ndarray, shape (3,)
-    covariance : ndarray, shape (3, 3)
-        The filter's estimate and covariance, from :meth:`reset` on.
+    estimate : ndarray, shape (k,)
+    covariance : ndarray, shape (k, k)
+        The filter's estimate and covariance, from :meth:`reset` on (k = 3 in
+        2-D, 6 in 3-D).
     times, estimates, ess, positions : list
-        Per step: time (s, rounded to 1e-9), estimate (3,), effective sample
-        size and robot position (2,).
+        Per step: time (s, rounded to 1e-9), estimate (k,), effective sample
+        size and robot position (v,).
     frames : list of dict
         ``t``, ``eid`` and ``particles`` (a weighted draw of the belief).
     """
@@ -83,9 +85,10 @@ class LocalizeStepper(StageStepper):
     def __init__(self, scenario: Scenario, model: GridModel, *, seed: int = 0,
                  duration: float | None = None, particles: int | None = None,
                  controller: str = "ergodic", dry_run: bool = False):
-        loc = scenario.require_localize()
-        if model.dim != 2:
-            raise ValueError(f"model: localization needs a 2-D model, got {model.dim}-D")
+        scenario.require_localize()
+        if model.dim != scenario.dim:
+            raise ValueError(f"model: localization in this {scenario.dim}-D scenario needs a "
+                             f"{scenario.dim}-D model, got {model.dim}-D")
         scenario = scenario.with_overrides(localize_duration=duration, particles=particles)
         loc = scenario.localize
         super().__init__(scenario, loc.duration)
@@ -99,12 +102,14 @@ class LocalizeStepper(StageStepper):
                                  self.n_particles, rng=streams["filter"],
                                  search_box=((self._lower, self._upper)
                                              if loc.environment_inside else None),
-                                 settings=loc.filter_settings())
+                                 settings=loc.filter_settings(),
+                                 prior_max_angle=loc.prior_max_angle)
         self.controller = InformedController(controller, scenario.dynamics(), self._lower,
                                              self._upper, self.dt, streams["controller"])
         self.robot = make_robot(scenario, "localize", streams["sensor"], streams["robot"],
                                 streams["faults"], dry_run=dry_run)
-        self._eid_points = grid_points(self._lower, self._upper, (loc.eid_grid,) * 2)
+        self._eid_shape = (loc.eid_grid,) * scenario.dim
+        self._eid_points = grid_points(self._lower, self._upper, self._eid_shape)
         self._draw_rng = np.random.default_rng(streams["eid"].integers(2**63))
         self._frame_steps = set(frame_indices(self.steps).tolist())
         self._next_eid = loc.eid_period
@@ -144,7 +149,7 @@ class LocalizeStepper(StageStepper):
         loc = self.scenario.localize
         window = self.pf.settings.estimate_window if loc.eid_modes else None
         eid = expected_information_grid(self.likelihood, self.pf.particles, self.pf.weights,
-                                        self._lower, self._upper, (loc.eid_grid, loc.eid_grid),
+                                        self._lower, self._upper, self._eid_shape,
                                         rng=self._streams["eid"], mode_window=window)
         target = exploration_target(eid, loc.uniform_weight) if loc.uniform_weight else eid
         return self._reachable(target, self._eid_points)

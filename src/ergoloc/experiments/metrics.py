@@ -4,7 +4,8 @@ Stage 1 (paper Sec. VII-A) scores the learned contact likelihood p(y=1|s) on
 a uniform grid of the domain against the ground-truth occupancy: ROC AUC,
 intersection over union of ``{p >= 0.5}`` and the Brier score.  Stage 2
 (Sec. VII-B) scores the pose estimate against the true transform: translation
-error ``||t_est - t||`` and the wrapped rotation error ``|wrap(phi_est - phi)|``.
+error ``||t_est - t||`` and the wrapped rotation error ``|wrap(phi_est - phi)|``
+(in SE(3) the geodesic angle of ``R_est^T R_true``).
 Comparisons report success rates with Wilson score intervals.
 
 Recommended import::
@@ -20,9 +21,17 @@ import numpy as np
 from sklearn.metrics import roc_auc_score
 
 from ergoloc.world.transform import wrap_angle
+from ergoloc.world.transform3 import rotation_error
 
 #: Success tolerances of a localization run (translation, rotation in rad).
 SUCCESS_TOLERANCE = (0.05, 0.1)
+#: Success tolerances of a localization in SE(3) (translation, geodesic angle in rad).
+SUCCESS_TOLERANCE_3D = (0.05, 0.15)
+
+
+def success_tolerance(dim: int) -> tuple[float, float]:
+    """The success tolerances of a localization in a ``dim``-D scenario (2 or 3)."""
+    return SUCCESS_TOLERANCE if dim == 2 else SUCCESS_TOLERANCE_3D
 
 
 def model_scores(likelihood: np.ndarray, occupancy: np.ndarray) -> dict[str, float | None]:
@@ -76,15 +85,19 @@ def pose_errors(theta_est, theta_true) -> tuple[np.ndarray, np.ndarray]:
 
     Parameters
     ----------
-    theta_est : array_like, shape (3,) or (T, 3)
-    theta_true : array_like, shape (3,)
+    theta_est : array_like, shape (k,) or (T, k)
+        SE(2) poses (k = 3) or SE(3) poses ``(t, r)`` (k = 6).
+    theta_true : array_like, shape (k,)
 
     Returns
     -------
     translation_error, rotation_error : ndarray, shape () or (T,)
+        SE(3): the geodesic angle of ``R_est^T R_true``.
     """
     est = np.asarray(theta_est, dtype=float)
     true = np.asarray(theta_true, dtype=float)
+    if true.shape == (6,):
+        return np.linalg.norm(est[..., :3] - true[:3], axis=-1), rotation_error(est, true)
     trans = np.linalg.norm(est[..., :2] - true[:2], axis=-1)
     rot = np.abs(wrap_angle(est[..., 2] - true[2]))
     return trans, rot

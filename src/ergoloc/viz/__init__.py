@@ -14,13 +14,18 @@ Recommended import::
 from ergoloc.viz.animations import animate_localization, animate_model_building
 from ergoloc.viz.comparison import plot_comparison_fig6, plot_median_error_bands
 from ergoloc.viz.gallery import plot_layout_gallery
-from ergoloc.viz.localization_plots import plot_error_vs_time, plot_localization_snapshots
+from ergoloc.viz.localization_plots import (
+    plot_eid_slices,
+    plot_error_vs_time,
+    plot_localization_snapshots,
+)
 from ergoloc.viz.model_maps import plot_likelihood_map, plot_likelihood_slices
 
 __all__ = [
     "animate_localization",
     "animate_model_building",
     "plot_comparison_fig6",
+    "plot_eid_slices",
     "plot_error_vs_time",
     "plot_layout_gallery",
     "plot_likelihood_map",

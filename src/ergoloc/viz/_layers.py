@@ -32,6 +32,8 @@ from matplotlib.image import AxesImage
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
+from ergoloc.grids import cell_centres
+
 LIKELIHOOD_CMAP = "Greys"
 # The light 70 % of YlOrBr, so black and green stay readable on the densest regions.
 EID_CMAP = ListedColormap(colormaps["YlOrBr"](np.linspace(0.0, 0.7, 256)), name="eid")
@@ -263,3 +265,15 @@ def outline_handle(color: str, label: str) -> Patch:
 def belief_handle(color: str, label: str = "belief samples") -> Patch:
     """A legend entry for transparent belief shapes."""
     return Patch(facecolor=to_rgba(color, 0.35), edgecolor=color, label=label)
+
+
+def occupancy_contour(ax: Axes, occ: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                      z: float, color: str = OBJECT_COLOR) -> None:
+    """Outline the 0.5 level of the occupancy layer nearest to height ``z``."""
+    mz = occ.shape[0]
+    idx = min(mz - 1, int(np.floor((z - lower[2]) / (upper[2] - lower[2]) * mz)))
+    layer = occ[idx]
+    if min(layer.shape) >= 2 and layer.min() < 0.5 < layer.max():
+        xs = cell_centres(lower[0], upper[0], layer.shape[1])
+        ys = cell_centres(lower[1], upper[1], layer.shape[0])
+        ax.contour(xs, ys, layer, levels=[0.5], colors=color, linewidths=1.4)

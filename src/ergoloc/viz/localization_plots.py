@@ -10,6 +10,11 @@
 * :func:`plot_error_vs_time` -- the translation error ``||t_hat - t||`` and
   the rotation error ``|wrap(phi_hat - phi)|`` of the estimate over time, on
   two stacked axes with the success thresholds dashed.
+* :func:`plot_eid_slices` -- 3-D localization: at several times the slice of
+  the 3-D EID through the true translation's height (scaled as in the
+  snapshots), the sampled particles' translations (green), the true
+  translation (black star), the true objects' outline on that slice and the
+  trajectory up to that time.
 
 The caller transforms the outlines (``ergoloc.world.transform.apply``); these
 functions only draw arrays.  Files are written atomically; the format
@@ -17,7 +22,7 @@ follows the suffix (``.png``, ``.pdf`` or ``.svg``).
 
 Recommended import::
 
-    from ergoloc.viz import plot_error_vs_time, plot_localization_snapshots
+    from ergoloc.viz import plot_eid_slices, plot_error_vs_time, plot_localization_snapshots
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from numpy.typing import ArrayLike
 
 from ergoloc.viz import _checks as check
@@ -164,3 +170,68 @@ def _thresholds(value: Any) -> tuple[float | None, float | None]:
     names = ("thresholds[0]", "thresholds[1]")
     return tuple(None if v is None else check.scalar(n, v, positive=True)
                  for n, v in zip(names, value, strict=True))
+
+
+def plot_eid_slices(path: str | os.PathLike, snapshots: Sequence[dict[str, Any]],
+                    search_lower: ArrayLike, search_upper: ArrayLike, true_translation: ArrayLike,
+                    true_occupancy: ArrayLike, trajectory: ArrayLike, traj_t: ArrayLike, *,
+                    title: str | None = None, dpi: float = 110) -> Path:
+    """Slices of a 3-D localization's EID with the belief and the truth.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output file; ``.png``, ``.pdf`` or ``.svg``.
+    snapshots : list of dict
+        One panel each, with keys ``"t"`` (s), ``"eid"`` (``(nz, ny, nx)`` on
+        the search box, >= 0, or None) and ``"particles"`` (``(P, q)`` sampled
+        poses, translation first).
+    search_lower, search_upper : array_like, shape (3,)
+        Bounds of the search box W.
+    true_translation : array_like, shape (3,)
+        The true translation; the slice is the EID layer containing its height.
+    true_occupancy : array_like, shape (mz, my, mx)
+        The moved objects' occupancy (0/1) on W, outlined at the slice.
+    trajectory : array_like, shape (T, 3)
+        Robot positions; each panel shows those with ``traj_t <= t`` in (x, y).
+    traj_t : array_like, shape (T,)
+        Non-decreasing times of ``trajectory`` in seconds.
+    title : str, optional
+    dpi : float
+        Resolution in dots per inch (> 0).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    out = output_path(path, STATIC_SUFFIXES)
+    lo, hi = check.box(search_lower, search_upper, 3)
+    truth = check.points("true_translation", np.reshape(true_translation, (1, -1)), 3, "1")[0]
+    occ = check.grid("true_occupancy", true_occupancy, 3, "mz, my, mx")
+    traj, times = check.timed_path(trajectory, traj_t, 3)
+    snaps = check.frame_list("snapshots", snapshots, "snapshots")
+    dpi = check.scalar("dpi", dpi, positive=True)
+    fig, axes = layers.panel_grid(len(snaps), MAX_COLUMNS, (2.7, 2.8), (0.8, 0.7), dpi)
+    for ax, snap in zip(axes.flat, snaps, strict=False):
+        eid = None if snap.get("eid") is None else check.grid("eid", snap["eid"], 3,
+                                                             "nz, ny, nx")
+        layers.box_axes(ax, lo, hi)
+        if eid is not None:
+            layer = min(eid.shape[0] - 1, int((truth[2] - lo[2]) / (hi[2] - lo[2])
+                                              * eid.shape[0]))
+            layers.draw_eid(ax, layers.scaled_to_percentile(eid[layer], 99.0), lo, hi)
+        layers.occupancy_contour(ax, occ, lo, hi, truth[2], color=layers.TRUTH_COLOR)
+        part = np.asarray(snap["particles"], dtype=float)
+        ax.plot(part[:, 0], part[:, 1], "o", color=layers.BELIEF_COLOR, markersize=3, alpha=0.6)
+        ax.plot(truth[0], truth[1], "*", color=layers.TRUTH_COLOR, markersize=9)
+        layers.draw_path(ax, traj[times <= snap["t"] + 1e-9, :2], layers.LOCALIZE_COLOR,
+                         linewidth=0.8)
+        ax.set_title(f"t = {snap['t']:.1f} s, z = {truth[2]:.2f}", fontsize=8)
+    fig.legend(handles=[layers.line_handle(layers.BELIEF_COLOR, "belief samples (t)",
+                                           linestyle="none", marker="o"),
+                        layers.outline_handle(layers.TRUTH_COLOR, "ground truth"),
+                        layers.line_handle(layers.LOCALIZE_COLOR, "trajectory")],
+               loc="outside lower center", ncols=3, frameon=False)
+    if title is not None:
+        fig.suptitle(title)
+    return save_figure(fig, out)

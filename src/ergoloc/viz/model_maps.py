@@ -173,7 +173,7 @@ def plot_likelihood_slices(path: str | os.PathLike, likelihood: ArrayLike, lower
         near = np.where(in_band(traj[:, 2], edges, k)[:, None], traj[:, :2], np.nan)
         layers.draw_path(ax, near, layers.EXPLORE_COLOR, linewidth=0.9)
         if occ is not None:
-            _occupancy_contour(ax, occ, lo, hi, z_centres[layer[k]])
+            layers.occupancy_contour(ax, occ, lo, hi, z_centres[layer[k]])
         ax.set_title(f"z = {z_centres[layer[k]]:.2f}  (band {edges[k]:.2f} to {edges[k + 1]:.2f})",
                      fontsize=8)
     fig.colorbar(image, ax=axes, label=layers.LIKELIHOOD_LABEL, shrink=0.85)
@@ -184,15 +184,3 @@ def plot_likelihood_slices(path: str | os.PathLike, likelihood: ArrayLike, lower
     if title is not None:
         fig.suptitle(title)
     return save_figure(fig, out)
-
-
-def _occupancy_contour(ax, occ: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                       z: float) -> None:
-    """Outline the 0.5 level of the occupancy layer nearest to height ``z``."""
-    mz = occ.shape[0]
-    idx = min(mz - 1, int(np.floor((z - lower[2]) / (upper[2] - lower[2]) * mz)))
-    layer = occ[idx]
-    if min(layer.shape) >= 2 and layer.min() < 0.5 < layer.max():
-        xs = cell_centres(lower[0], upper[0], layer.shape[1])
-        ys = cell_centres(lower[1], upper[1], layer.shape[0])
-        ax.contour(xs, ys, layer, levels=[0.5], colors=layers.OBJECT_COLOR, linewidths=1.4)
