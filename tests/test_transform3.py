@@ -90,3 +90,16 @@ def test_inverse_jacobian_matches_finite_differences():
 def test_pose_shape_is_checked():
     with pytest.raises(ValueError, match="theta"):
         apply(np.zeros(3), np.zeros((1, 3)), CENTRE)
+
+
+def test_jacobian_transpose_matches_the_jacobian():
+    from ergoloc.world.transform3 import inverse_jacobian_transpose
+
+    rng = np.random.default_rng(4)
+    theta = _random_poses(rng, 3)
+    pts = rng.random((5, 3))
+    v = rng.normal(size=(3, 5, 3))
+    jac = inverse_jacobian(theta, pts, CENTRE)
+    expected = np.einsum("pnvk,pnv->pnk", jac, v)
+    got = inverse_jacobian_transpose(theta, inverse(theta, pts, CENTRE) - CENTRE, v)
+    np.testing.assert_allclose(got, expected, atol=1e-12)

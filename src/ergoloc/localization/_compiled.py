@@ -11,7 +11,11 @@ Each kernel is the loop form of a numpy reference implementation:
   :func:`ergoloc.localization.eid.expected_information_matrix` on a
   :class:`~ergoloc.models.grid.GridModel`;
 - :func:`inside_mass` of
-  :meth:`ergoloc.localization.prior.ContainedPrior.inside_mass`.
+  :meth:`ergoloc.localization.prior.ContainedPrior.inside_mass`;
+- :func:`log_likelihood3`, :func:`log_likelihood_serial3`, :func:`log_prob3` and
+  :func:`information_matrix3`, the same in SE(3) on a 3-D
+  :class:`~ergoloc.models.grid.GridModel` (trilinear lookups, the pose's
+  rotation matrix computed by numpy and passed in).
 
 The model lookups repeat the arithmetic of :func:`ergoloc.models.interp.interpolate`
 (2-D, bilinear between cell centres, clamped in the outer half cell, 0
@@ -232,4 +236,127 @@ def node_bounds(phi, half_angle, uc, half_width, v, radius, contact, counts, map
             else:
                 total += counts[i] * maps_free[k, jy, jx]
         out[b] = total
+    return out
+
+
+@_jit
+def _lerp3(v, iz, iy, ix, oz, oy, ox, fx, fy, fz):
+    """Trilinear blend of ``v[z, y, x]`` around a corner, in the order of ``interpolate``
+    (x, then y, then z)."""
+    x1, y1, z1 = ix + ox, iy + oy, iz + oz
+    low = _lerp2(v[iz, iy, ix], v[iz, iy, x1], v[iz, y1, ix], v[iz, y1, x1], fx, fy)
+    high = _lerp2(v[z1, iy, ix], v[z1, iy, x1], v[z1, y1, ix], v[z1, y1, x1], fx, fy)
+    return (high - low) * fz + low
+
+
+@_jit
+def _to_model3(rot, j, tx, ty, tz, px, py, pz, cx, cy, cz):
+    """``R_j^T (s - t) + c`` of one point, and ``q = R_j^T (s - t)``."""
+    dx, dy, dz = px - tx, py - ty, pz - tz
+    qx = rot[j, 0, 0] * dx + rot[j, 1, 0] * dy + rot[j, 2, 0] * dz
+    qy = rot[j, 0, 1] * dx + rot[j, 1, 1] * dy + rot[j, 2, 1] * dz
+    qz = rot[j, 0, 2] * dx + rot[j, 1, 2] * dy + rot[j, 2, 2] * dz
+    return qx, qy, qz, qx + cx, qy + cy, qz + cz
+
+
+@_jit
+def _probability3(values, lower, upper, mx, my, mz):
+    nz, ny, nx = values.shape
+    ix, ox, fx = _axis(mx, lower[0], upper[0] - lower[0], nx)
+    iy, oy, fy = _axis(my, lower[1], upper[1] - lower[1], ny)
+    iz, oz, fz = _axis(mz, lower[2], upper[2] - lower[2], nz)
+    if ix < 0 or iy < 0 or iz < 0:
+        return 0.0
+    return _lerp3(values, iz, iy, ix, oz, oy, ox, fx, fy, fz)
+
+
+@_jit
+def _pose_log_likelihood3(theta, rot, j, points, readings, counts, values, lower, upper,
+                          centre, fp, gain, eps):
+    total = 0.0
+    for n in range(points.shape[0]):
+        _, _, _, mx, my, mz = _to_model3(rot, j, theta[j, 0], theta[j, 1], theta[j, 2],
+                                         points[n, 0], points[n, 1], points[n, 2],
+                                         centre[0], centre[1], centre[2])
+        p = _probability3(values, lower, upper, mx, my, mz)
+        total += counts[n] * _reading_log(p, readings[n], fp, gain, eps)
+    return total
+
+
+@_parallel
+def log_likelihood3(theta, rot, points, readings, counts, values, lower, upper, centre, fp,
+                    gain, eps):
+    """:func:`log_likelihood` in SE(3): poses ``(P, 6)`` with their matrices ``(P, 3, 3)``."""
+    out = np.zeros(theta.shape[0])
+    for j in numba.prange(theta.shape[0]):
+        out[j] = _pose_log_likelihood3(theta, rot, j, points, readings, counts, values, lower,
+                                       upper, centre, fp, gain, eps)
+    return out
+
+
+@_jit
+def log_likelihood_serial3(theta, rot, points, readings, counts, values, lower, upper, centre,
+                           fp, gain, eps):
+    """:func:`log_likelihood3` on one thread, the same numbers."""
+    out = np.zeros(theta.shape[0])
+    for j in range(theta.shape[0]):
+        out[j] = _pose_log_likelihood3(theta, rot, j, points, readings, counts, values, lower,
+                                       upper, centre, fp, gain, eps)
+    return out
+
+
+@_jit
+def log_prob3(theta, rot, points, readings, values, lower, upper, centre, fp, gain, eps):
+    """:func:`log_prob` in SE(3), shape (P, N)."""
+    out = np.empty((theta.shape[0], points.shape[0]))
+    for j in range(theta.shape[0]):
+        for n in range(points.shape[0]):
+            _, _, _, mx, my, mz = _to_model3(rot, j, theta[j, 0], theta[j, 1], theta[j, 2],
+                                             points[n, 0], points[n, 1], points[n, 2],
+                                             centre[0], centre[1], centre[2])
+            p = _probability3(values, lower, upper, mx, my, mz)
+            out[j, n] = _reading_log(p, readings[n], fp, gain, eps)
+    return out
+
+
+@_parallel
+def information_matrix3(theta, rot, weights, points, values, grad_x, grad_y, grad_z, lower,
+                        upper, centre, fp, gain, sigma2, floor):
+    """:func:`information_matrix` in SE(3), shape (N, 6, 6): ``g = gain J^T dGamma`` with
+    ``J^T v = (-R v, v x q)`` (:func:`ergoloc.world.transform3.inverse_jacobian_transpose`);
+    the model gradient is passed as its three component grids."""
+    nz, ny, nx = values.shape
+    out = np.zeros((points.shape[0], 6, 6))
+    for n in numba.prange(points.shape[0]):
+        row = np.empty(6)
+        m = out[n]
+        for j in range(theta.shape[0]):
+            qx, qy, qz, mx, my, mz = _to_model3(rot, j, theta[j, 0], theta[j, 1], theta[j, 2],
+                                                points[n, 0], points[n, 1], points[n, 2],
+                                                centre[0], centre[1], centre[2])
+            ix, ox, fx = _axis(mx, lower[0], upper[0] - lower[0], nx)
+            iy, oy, fy = _axis(my, lower[1], upper[1] - lower[1], ny)
+            iz, oz, fz = _axis(mz, lower[2], upper[2] - lower[2], nz)
+            if ix < 0 or iy < 0 or iz < 0:
+                continue
+            gx = _lerp3(grad_x, iz, iy, ix, oz, oy, ox, fx, fy, fz)
+            gy = _lerp3(grad_y, iz, iy, ix, oz, oy, ox, fx, fy, fz)
+            gz = _lerp3(grad_z, iz, iy, ix, oz, oy, ox, fx, fy, fz)
+            if gx == 0.0 and gy == 0.0 and gz == 0.0:
+                continue
+            p = _lerp3(values, iz, iy, ix, oz, oy, ox, fx, fy, fz)
+            gamma = min(max(_noisy(p, fp, gain), 0.0), 1.0)
+            var = sigma2 if sigma2 > 0.0 else max(gamma * (1.0 - gamma), floor)
+            for a in range(3):
+                row[a] = -gain * (rot[j, a, 0] * gx + rot[j, a, 1] * gy + rot[j, a, 2] * gz)
+            row[3] = gain * (gy * qz - gz * qy)
+            row[4] = gain * (gz * qx - gx * qz)
+            row[5] = gain * (gx * qy - gy * qx)
+            scale = weights[j] / var
+            for a in range(6):
+                for b in range(a, 6):
+                    m[a, b] += scale * row[a] * row[b]
+        for a in range(6):
+            for b in range(a):
+                m[a, b] = m[b, a]
     return out

@@ -52,7 +52,6 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.grids import as_box, grid_points
-from ergoloc.localization.backends import compiled
 from ergoloc.localization.estimate import mode_labels
 from ergoloc.localization.likelihood import ContactLikelihood
 from ergoloc.localization.measurement import model_gradient
@@ -137,25 +136,27 @@ def _information_matrix(likelihood: ContactLikelihood, theta: np.ndarray, w: np.
     check_interval("variance_floor", variance_floor, 0.0, 0.25, closed="right")
     model, centre, gain = likelihood.model, likelihood.centre, likelihood.gain
     if likelihood.uses_compiled:
-        return compiled("information_matrix")(
-            theta, np.cos(theta[:, 2]), np.sin(theta[:, 2]), w, pts, model.values,
-            model.gradient, model.lower, model.upper, centre, likelihood.false_positive, gain,
+        grids = ((model.gradient,) if likelihood.dim == 2 else
+                 tuple(np.ascontiguousarray(model.gradient[..., d]) for d in range(3)))
+        return likelihood.kernel("information_matrix")(
+            *likelihood.kernel_poses(theta), w, pts, model.values, *grids, model.lower,
+            model.upper, centre, likelihood.false_positive, gain,
             -1.0 if sigma is None else sigma ** 2, variance_floor)
     k = likelihood.pose_dim
     out = np.zeros((pts.shape[0], k, k))
     step = max(1, _BLOCK // theta.shape[0])
     for j in range(0, pts.shape[0], step):
         block = pts[j:j + step]
-        p, grad = model_gradient(model, likelihood.to_model(theta, block))
+        s_bar = likelihood.to_model(theta, block)
+        p, grad = model_gradient(model, s_bar)
         gamma = np.clip(likelihood.noisy_contact(p), 0.0, 1.0)
-        jac = likelihood.to_model_jacobian(theta, block)
-        chain = jac[..., 0, :] * grad[..., 0:1]
-        for d in range(1, likelihood.dim):
-            chain = chain + jac[..., d, :] * grad[..., d:d + 1]
-        g = gain * chain
+        g = gain * likelihood.pullback(theta, block, s_bar, grad)
         var = (sigma ** 2 if sigma is not None
                else np.maximum(gamma * (1.0 - gamma), variance_floor))
         weighted = g * (w[:, None] / var)[..., None]
+        if k == 6:
+            out[j:j + step] = np.matmul(weighted.transpose(1, 2, 0), g.transpose(1, 0, 2))
+            continue
         for a in range(k):
             for b in range(a, k):
                 out[j:j + step, a, b] = out[j:j + step, b, a] = np.einsum(

@@ -19,7 +19,7 @@ A reading history is summed as ``sum_n c_n log p(y_n | theta, x_n)`` with
 optional integer multiplicities ``c_n`` (see
 :class:`ergoloc.localization.history.MeasurementHistory`).  Evaluation runs
 in blocks of at most ``max_block`` (pose, point) pairs to bound memory; on a
-2-D :class:`~ergoloc.models.grid.GridModel` it runs in a compiled loop when
+:class:`~ergoloc.models.grid.GridModel` it runs in a compiled loop when
 the extra ``fast`` is installed (:mod:`ergoloc.localization.backends`).
 
 The moved model's dimension follows the model's: a 2-D model is moved in
@@ -44,9 +44,8 @@ from ergoloc.validation import check_integer, check_interval, check_noise_rates
 from ergoloc.world import transform, transform3
 from ergoloc.world.sensor import contact_gain, reading_probability
 
-#: Per model dimension v: the pose dimension k, ``g(theta)^{-1} s`` and its Jacobian (v x k).
-POSE_MAPS = {2: (3, transform.inverse, transform.inverse_jacobian),
-             3: (6, transform3.inverse, transform3.inverse_jacobian)}
+#: Per model dimension v: the pose dimension k and ``g(theta)^{-1} s``.
+POSE_MAPS = {2: (3, transform.inverse), 3: (6, transform3.inverse)}
 
 
 def _as_array(name: str, value, width: int, rows: str) -> np.ndarray:
@@ -85,7 +84,7 @@ class ContactLikelihood:
         Largest number of (pose, point) pairs evaluated at once (>= 1).
     backend : {"auto", "numpy", "numba"}
         Implementation of :meth:`log_prob` and :meth:`log_likelihood` on a
-        2-D :class:`~ergoloc.models.grid.GridModel` (other models always use
+        :class:`~ergoloc.models.grid.GridModel` (other models always use
         numpy); see :mod:`ergoloc.localization.backends`.
 
     Attributes
@@ -105,11 +104,11 @@ class ContactLikelihood:
         self.max_block = check_integer("max_block", max_block, 1)
         self.model = model
         self.dim = model_dim(model)
-        self.pose_dim, self._inverse, self._inverse_jacobian = POSE_MAPS[self.dim]
+        self.pose_dim, self._inverse = POSE_MAPS[self.dim]
         self.centre = np.asarray(model.centre, dtype=float)
         self.backend = backend
-        self._compiled = (use_compiled(backend) and isinstance(model, GridModel)
-                          and model.dim == 2)
+        self._compiled = use_compiled(backend) and isinstance(model, GridModel)
+        self._suffix = "" if self.dim == 2 else "3"
 
     @property
     def log_floor(self) -> float:
@@ -131,7 +130,7 @@ class ContactLikelihood:
 
     @property
     def uses_compiled(self) -> bool:
-        """Whether the compiled kernels evaluate this likelihood (2-D grid model, numba)."""
+        """Whether the compiled kernels evaluate this likelihood (grid model, numba)."""
         return self._compiled
 
     def noisy_contact(self, p) -> np.ndarray:
@@ -146,10 +145,22 @@ class ContactLikelihood:
         p1 = self.noisy_contact(np.asarray(p, dtype=float))
         return np.log(np.clip(p1 if reading else 1.0 - p1, self.eps, 1.0 - self.eps))
 
+    def kernel_poses(self, th: np.ndarray) -> tuple:
+        """Poses as the compiled kernels take them: with their cos and sin (SE(2)), with
+        their rotation matrices ``(P, 3, 3)`` (SE(3))."""
+        if self.dim == 3:
+            return (th, transform3.rotation_matrix(transform3.quaternion_from_rotvec(
+                th[:, 3:])))
+        return (th, np.cos(th[:, 2]), np.sin(th[:, 2]))
+
+    def kernel(self, name: str):
+        """The compiled kernel ``name`` of this likelihood's dimension."""
+        return compiled(name + self._suffix)
+
     def _kernel_args(self, th: np.ndarray, pts: np.ndarray) -> tuple:
-        """Leading arguments of the compiled kernels: poses, their cos and sin, points."""
-        check_points(pts, 2)
-        return (th, np.cos(th[:, 2]), np.sin(th[:, 2]), pts)
+        """Leading arguments of the compiled kernels: poses (:meth:`kernel_poses`), points."""
+        check_points(pts, self.dim)
+        return (*self.kernel_poses(th), pts)
 
     def _kernel_model(self) -> tuple:
         """Trailing arguments of the compiled kernels: the model grid and the noise."""
@@ -160,10 +171,29 @@ class ContactLikelihood:
         """``s_bar = g(theta)^{-1} s`` for poses ``(P, k)`` and points ``(N, v)``: (P, N, v)."""
         return self._inverse(theta, points, self.centre)
 
-    def to_model_jacobian(self, theta, points) -> np.ndarray:
-        """``d s_bar / d theta``, shape (P, N, v, k) (SE(3): in the local parametrization
-        of :mod:`ergoloc.world.transform3`)."""
-        return self._inverse_jacobian(theta, points, self.centre)
+    def pullback(self, theta, points, model_points, vectors) -> np.ndarray:
+        """``J^T v`` with ``J = d s_bar / d theta`` (v x k; SE(3): in the local
+        parametrization of :mod:`ergoloc.world.transform3`).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (P, k)
+        points : ndarray, shape (N, v)
+            Search-space points s.
+        model_points : ndarray, shape (P, N, v)
+            Their images ``s_bar = g(theta)^{-1} s`` (:meth:`to_model`).
+        vectors : ndarray, shape (P, N, v)
+            Model-frame vectors ``v`` at ``s_bar``.
+
+        Returns
+        -------
+        ndarray, shape (P, N, k)
+        """
+        if self.dim == 3:
+            return transform3.inverse_jacobian_transpose(theta, model_points - self.centre,
+                                                         vectors)
+        jac = transform.inverse_jacobian(theta, points, self.centre)
+        return jac[..., 0, :] * vectors[..., 0:1] + jac[..., 1, :] * vectors[..., 1:2]
 
     def _as_theta(self, theta) -> np.ndarray:
         return _as_array("theta", theta, self.pose_dim, "P")
@@ -210,7 +240,7 @@ class ContactLikelihood:
         th, pts = self._as_theta(theta), self._as_points(points)
         y = as_readings(readings, pts.shape[0])
         if self._compiled:
-            return compiled("log_prob")(*self._kernel_args(th, pts), y, *self._kernel_model())
+            return self.kernel("log_prob")(*self._kernel_args(th, pts), y, *self._kernel_model())
         out = np.empty((th.shape[0], pts.shape[0]))
         for rows, cols in self._blocks(th.shape[0], pts.shape[0]):
             p1 = self._contact_block(th[rows], pts[cols])
@@ -243,8 +273,7 @@ class ContactLikelihood:
         if self._compiled:
             kernel = ("log_likelihood" if th.shape[0] * pts.shape[0] >= PARALLEL_WORK
                       else "log_likelihood_serial")
-            return compiled(kernel)(*self._kernel_args(th, pts), y, c,
-                                              *self._kernel_model())
+            return self.kernel(kernel)(*self._kernel_args(th, pts), y, c, *self._kernel_model())
         out = np.zeros(th.shape[0])
         for rows, cols in self._blocks(th.shape[0], pts.shape[0]):
             p1 = self._contact_block(th[rows], pts[cols])

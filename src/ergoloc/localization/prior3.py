@@ -48,6 +48,8 @@ from ergoloc.world import transform3
 MAX_ROUNDS = 1000
 #: Draws that estimate the share of poses a contained prior keeps.
 FRACTION_DRAWS = 4096
+#: Blocks per axis into which the environment support is pooled (at most 512 points).
+SUPPORT_CELLS = 8
 
 
 def sample_rotations(n: int, rng: np.random.Generator,
@@ -215,7 +217,7 @@ def se3_filter_prior(model, prior_lower, prior_upper, max_angle: float | None = 
     if getattr(model, "values", None) is None:
         raise ValueError("search_box: needs a model with a p grid ('values')")
     points, weights = environment_support(model.values, model.lower, model.upper,
-                                          support_level)
+                                          support_level, cells=SUPPORT_CELLS)
     if points.shape[0] == 0:
         return SE3Prior(prior_lower, prior_upper, max_angle)
     lo, hi = search_box

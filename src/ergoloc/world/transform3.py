@@ -212,3 +212,25 @@ def inverse_jacobian(theta, points, centre) -> np.ndarray:
     jac[..., 1, 3], jac[..., 1, 5] = q[..., 2], -q[..., 0]
     jac[..., 2, 3], jac[..., 2, 4] = -q[..., 1], q[..., 0]
     return jac
+
+
+def inverse_jacobian_transpose(theta, model_offsets, vectors) -> np.ndarray:
+    """``J^T v`` without forming ``J``: ``(-R v, v x q_s)`` (see :func:`inverse_jacobian`).
+
+    Parameters
+    ----------
+    theta : array_like, shape (P, 6)
+    model_offsets : array_like, shape (P, N, 3)
+        ``q_s = s_bar - c_P``, the mapped points relative to the model centre.
+    vectors : array_like, shape (P, N, 3)
+        Model-frame vectors ``v`` (e.g. the model gradient at ``s_bar``).
+
+    Returns
+    -------
+    ndarray, shape (P, N, 6)
+        The pull-back of ``v`` to the pose's tangent space (translation, then rotation).
+    """
+    rot = rotation_matrix(quaternion_from_rotvec(_poses(theta)[..., 3:]))
+    v = np.asarray(vectors, dtype=float)
+    return np.concatenate([-np.einsum("pij,pnj->pni", rot, v),
+                           np.cross(v, np.asarray(model_offsets, dtype=float))], axis=-1)
