@@ -155,10 +155,9 @@ def compose_right(theta, delta) -> np.ndarray:
 
 
 def _frames(theta) -> tuple[np.ndarray, np.ndarray]:
-    """Translations ``(..., 1, 3)`` and rotation matrices ``(..., 1, 3, 3)`` for points."""
+    """Translations ``(..., 1, 3)`` and rotation matrices ``(..., 3, 3)`` for points."""
     th = _poses(theta)
-    rot = rotation_matrix(quaternion_from_rotvec(th[..., 3:]))
-    return th[..., None, :3], rot[..., None, :, :]
+    return th[..., None, :3], rotation_matrix(quaternion_from_rotvec(th[..., 3:]))
 
 
 def apply(theta, points, centre) -> np.ndarray:
@@ -178,7 +177,8 @@ def apply(theta, points, centre) -> np.ndarray:
     """
     t, rot = _frames(theta)
     d = np.asarray(points, dtype=float) - np.asarray(centre, dtype=float)
-    return np.einsum("...ij,...j->...i", rot, d) + t
+    # Row vectors: (R d)^T = d^T R^T.
+    return d @ np.swapaxes(rot, -1, -2) + t
 
 
 def inverse(theta, points, centre) -> np.ndarray:
@@ -188,7 +188,7 @@ def inverse(theta, points, centre) -> np.ndarray:
     """
     t, rot = _frames(theta)
     d = np.asarray(points, dtype=float) - t
-    return np.einsum("...ji,...j->...i", rot, d) + np.asarray(centre, dtype=float)
+    return d @ rot + np.asarray(centre, dtype=float)
 
 
 def inverse_jacobian(theta, points, centre) -> np.ndarray:
@@ -203,8 +203,8 @@ def inverse_jacobian(theta, points, centre) -> np.ndarray:
         In W length units per length unit (first three columns) and per rad.
     """
     t, rot = _frames(theta)
-    d = np.asarray(points, dtype=float) - t
-    q = np.einsum("...ji,...j->...i", rot, d)
+    q = (np.asarray(points, dtype=float) - t) @ rot
+    rot = rot[..., None, :, :]
     shape = q.shape[:-1]
     jac = np.zeros(shape + (3, 6))
     jac[..., :, :3] = -np.swapaxes(np.broadcast_to(rot, shape + (3, 3)), -1, -2)
@@ -232,5 +232,5 @@ def inverse_jacobian_transpose(theta, model_offsets, vectors) -> np.ndarray:
     """
     rot = rotation_matrix(quaternion_from_rotvec(_poses(theta)[..., 3:]))
     v = np.asarray(vectors, dtype=float)
-    return np.concatenate([-np.einsum("pij,pnj->pni", rot, v),
+    return np.concatenate([-(v @ np.swapaxes(rot, -1, -2)),
                            np.cross(v, np.asarray(model_offsets, dtype=float))], axis=-1)
