@@ -56,15 +56,19 @@ COVARIANCE_FLOOR = 1e-12
 
 
 def belief_log_det(covariance: np.ndarray) -> float:
-    """``ln det(Sigma + COVARIANCE_FLOOR I)`` of a (3, 3) covariance."""
-    return float(np.linalg.slogdet(covariance + COVARIANCE_FLOOR * np.eye(3))[1])
+    """``ln det(Sigma + COVARIANCE_FLOOR I)`` of a (k, k) covariance (k = 3 or 6)."""
+    k = covariance.shape[0]
+    return float(np.linalg.slogdet(covariance + COVARIANCE_FLOOR * np.eye(k))[1])
 
 
 def belief_converged(covariance: np.ndarray, converged_std) -> bool:
     """Whether the belief's translation and angle standard deviations are within
-    ``converged_std = (translation, rotation in rad)``."""
-    translation = float(np.sqrt(max(np.linalg.eigvalsh(covariance[:2, :2])[-1], 0.0)))
-    rotation = float(np.sqrt(max(covariance[2, 2], 0.0)))
+    ``converged_std = (translation, rotation in rad)`` (in SE(3) the largest standard
+    deviations of the translation and of the rotation block)."""
+    v = 2 if covariance.shape[0] == 3 else 3
+    translation = float(np.sqrt(max(np.linalg.eigvalsh(covariance[:v, :v])[-1], 0.0)))
+    spread = (covariance[2, 2] if v == 2 else np.linalg.eigvalsh(covariance[3:, 3:])[-1])
+    rotation = float(np.sqrt(max(spread, 0.0)))
     return translation <= converged_std[0] and rotation <= converged_std[1]
 
 
@@ -92,8 +96,9 @@ class LocalizeEnv(StageEnv):
     """Stage 2 of a scenario with a frozen model as an environment.
 
     Invalid ``duration``, ``particles`` or ``controller`` values, a scenario
-    without ``[localize]`` or a model that is not 2-D raise ``ValueError``
-    at :meth:`reset`.
+    without ``[localize]`` or a model not in the scenario's dimension raise
+    ``ValueError`` at :meth:`reset`.  A 3-D scenario localizes in SE(3):
+    ``estimate`` has 6 entries and ``covariance`` 36.
 
     Parameters
     ----------
@@ -101,8 +106,7 @@ class LocalizeEnv(StageEnv):
         A scenario with a ``[localize]`` section, a bundled name
         (``"paper-2d"``) or a TOML path.
     model : GridModel or str or os.PathLike
-        The 2-D measurement model of stage 1, or the path of its
-        ``model.npz``.
+        The measurement model of stage 1, or the path of its ``model.npz``.
     duration : float, optional
         Simulated seconds of an episode; default ``localize.duration``.
     particles : int, optional
@@ -125,7 +129,8 @@ class LocalizeEnv(StageEnv):
                          "controller": controller}
 
     def _stage_spaces(self) -> dict:
-        return {"estimate": vector_space(3), "covariance": vector_space(9)}
+        k = 3 if self.scenario.dim == 2 else 6
+        return {"estimate": vector_space(k), "covariance": vector_space(k * k)}
 
     def _make_stepper(self, seed: int) -> LocalizeStepper:
         return LocalizeStepper(self.scenario, self.model, seed=seed, **self._options)
@@ -144,7 +149,7 @@ class LocalizeEnv(StageEnv):
 
     def _stage_observation(self) -> dict:
         return {"estimate": np.array(self._stepper.estimate, dtype=np.float64),
-                "covariance": np.array(self._stepper.covariance, dtype=np.float64).reshape(9)}
+                "covariance": np.array(self._stepper.covariance, dtype=np.float64).reshape(-1)}
 
     def _stage_info(self) -> dict:
         trans, rot = pose_errors(self._stepper.estimate, self.scenario.localize.theta)
