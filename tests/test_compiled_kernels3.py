@@ -49,3 +49,17 @@ def test_information_matrix_matches_numpy(sigma):
     got = expected_information_matrix(fast, theta, w, pts, **args)
     assert got.shape == (200, 6, 6)
     np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
+
+
+def test_inside_mass_matches_numpy():
+    from ergoloc.localization.prior3 import SE3Prior
+
+    rng, _, theta, _ = _case()
+    support = rng.uniform(0.2, 0.8, (50, 3))
+    weights = rng.uniform(0.0, 1.0, 50)
+    kw = dict(support=support, weights=weights, centre=[0.5] * 3, search_lower=[0.0] * 3,
+              search_upper=[1.0] * 3)
+    ref = SE3Prior([0.3] * 3, [0.9] * 3, backend="numpy", **kw)
+    fast = SE3Prior([0.3] * 3, [0.9] * 3, backend="numba", **kw)
+    np.testing.assert_allclose(fast.inside_mass(theta), ref.inside_mass(theta), atol=1e-12)
+    assert 0.0 < ref.inside_mass(theta).mean() < 1.0

@@ -62,3 +62,20 @@ def test_localize_in_3d_is_reproducible(paper3d, true_model):
 def test_a_planar_model_is_refused_in_3d(paper3d, paper_model):
     with pytest.raises(ValueError, match="^model: .*3-D model"):
         localize(paper3d, paper_model, duration=1.0)
+
+
+def test_the_localize_environment_runs_in_3d(paper3d, true_model):
+    pytest.importorskip("gymnasium")
+    from gymnasium.utils.env_checker import check_env
+
+    from ergoloc.envs.localize import LocalizeEnv, belief_converged, belief_log_det
+
+    env = LocalizeEnv(paper3d, true_model, duration=0.5, particles=40)
+    assert env.observation_space["estimate"].shape == (6,)
+    assert env.observation_space["covariance"].shape == (36,)
+    check_env(env)
+    obs, _ = env.reset(seed=0)
+    assert obs["estimate"].shape == (6,) and obs["covariance"].shape == (36,)
+    cov = np.diag([1e-4] * 3 + [1e-3] * 3)
+    assert belief_converged(cov, (0.02, 0.05)) and not belief_converged(cov, (0.005, 0.05))
+    assert np.isfinite(belief_log_det(cov))

@@ -12,8 +12,9 @@ Each kernel is the loop form of a numpy reference implementation:
   :class:`~ergoloc.models.grid.GridModel`;
 - :func:`inside_mass` of
   :meth:`ergoloc.localization.prior.ContainedPrior.inside_mass`;
-- :func:`log_likelihood3`, :func:`log_likelihood_serial3`, :func:`log_prob3` and
-  :func:`information_matrix3`, the same in SE(3) on a 3-D
+- :func:`log_likelihood3`, :func:`log_likelihood_serial3`, :func:`log_prob3`,
+  :func:`information_matrix3` and :func:`inside_mass3` (of
+  :meth:`ergoloc.localization.prior3.SE3Prior.inside_mass`), the same in SE(3) on a 3-D
   :class:`~ergoloc.models.grid.GridModel` (trilinear lookups, the pose's
   rotation matrix computed by numpy and passed in).
 
@@ -359,4 +360,25 @@ def information_matrix3(theta, rot, weights, points, values, grad_x, grad_y, gra
         for a in range(6):
             for b in range(a):
                 m[a, b] = m[b, a]
+    return out
+
+
+@_jit
+def inside_mass3(theta, rot, support, weights, centre, lower, upper):
+    """:func:`inside_mass` in SE(3) (``SE3Prior.inside_mass``), shape (P,)."""
+    out = np.zeros(theta.shape[0])
+    for j in range(theta.shape[0]):
+        total = 0.0
+        for k in range(support.shape[0]):
+            inside = True
+            for a in range(3):
+                x = theta[j, a]
+                for b in range(3):
+                    x += rot[j, a, b] * (support[k, b] - centre[b])
+                if x < lower[a] or x > upper[a]:
+                    inside = False
+                    break
+            if inside:
+                total += weights[k]
+        out[j] = total
     return out

@@ -204,10 +204,13 @@ def information_density_from_matrix(matrix, regularization: float = 1e-2) -> np.
     top = float(np.max(trace))
     if not top > 0:
         return np.ones(m.shape[0])
-    m = m / top
+    # Only the points with information need a determinant: det(0 + 0 I) = 0.
     k = m.shape[1]
-    delta = regularization * trace / top / float(k)
-    density = np.maximum(_symmetric_det(m + delta[:, None, None] * np.eye(k)), 0.0)
+    live = np.flatnonzero(trace > 0)
+    delta = regularization * trace[live] / top / float(k)
+    density = np.zeros(m.shape[0])
+    density[live] = np.maximum(_symmetric_det(m[live] / top + delta[:, None, None] * np.eye(k)),
+                               0.0)
     total = float(np.sum(density))
     if not (np.isfinite(total) and total > 0):
         return np.ones(m.shape[0])

@@ -140,13 +140,16 @@ def se3_estimate(particles, weights) -> tuple[np.ndarray, np.ndarray]:
     scatter = (q * w[:, None]).T @ q
     q_bar = np.linalg.eigh(0.5 * (scatter + scatter.T))[1][:, -1]
     mean = np.r_[w @ th[:, :3], transform3.rotvec_from_quaternion(q_bar)]
-    return mean, _se3_covariance_about(th, w, mean)
+    return mean, _se3_covariance_about(th, w, mean, q)
 
 
-def _se3_covariance_about(th: np.ndarray, w: np.ndarray, mean: np.ndarray) -> np.ndarray:
+def _se3_covariance_about(th: np.ndarray, w: np.ndarray, mean: np.ndarray,
+                          quaternions: np.ndarray | None = None) -> np.ndarray:
+    """``sum_i w_i d_i d_i^T`` about ``mean`` (the particles' quaternions, if known, save
+    their conversion)."""
+    q = transform3.quaternion_from_rotvec(th[:, 3:]) if quaternions is None else quaternions
     d = np.column_stack([th[:, :3] - mean[:3], _rotation_deviations(
-        transform3.quaternion_from_rotvec(th[:, 3:]), transform3.quaternion_from_rotvec(
-            mean[3:]))])
+        q, transform3.quaternion_from_rotvec(mean[3:]))])
     cov = (d * w[:, None]).T @ d
     return 0.5 * (cov + cov.T)
 

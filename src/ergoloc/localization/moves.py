@@ -269,9 +269,15 @@ class ContactSetMove(Move):
     def calibrate(self, state, context, rng) -> bool:
         self._contact = context.last_contact
         _, cov = state.estimate()
-        self._spread = float(np.clip(np.sqrt(max(cov[2, 2], 0.0)), self.angle_floor, np.pi))
+        self._spread = float(np.clip(np.sqrt(max(self._angle_variance(cov), 0.0)),
+                                     self.angle_floor, np.pi))
         m = int(round(self.fraction * state.size))
         return self.proposal.available and self._contact is not None and m > 0
+
+    @staticmethod
+    def _angle_variance(cov: np.ndarray) -> float:
+        """The variance of the angle (rad^2)."""
+        return float(cov[2, 2])
 
     def propose(self, state, rng):
         m = int(round(self.fraction * state.size))
@@ -298,12 +304,10 @@ class SE3ContactSetMove(ContactSetMove):
     """Contact-set moves in SE(3): the rotation local or from the prior (module docstring),
     the translation putting the latest contact on a model point drawn from ``q_s``."""
 
-    def calibrate(self, state, context, rng) -> bool:
-        ready = super().calibrate(state, context, rng)
-        _, cov = state.estimate()
-        spread = np.sqrt(max(float(np.trace(cov[3:, 3:])) / 3.0, 0.0))
-        self._spread = float(np.clip(spread, self.angle_floor, np.pi))
-        return ready
+    @staticmethod
+    def _angle_variance(cov: np.ndarray) -> float:
+        """The mean variance of the rotation axes (rad^2)."""
+        return float(np.trace(cov[3:, 3:])) / 3.0
 
     def propose(self, state, rng):
         m = int(round(self.fraction * state.size))

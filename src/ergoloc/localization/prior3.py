@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.localization.backends import compiled, use_compiled
 from ergoloc.localization.measurement import model_cell
 from ergoloc.localization.prior import environment_support, inside_share
 from ergoloc.validation import (
@@ -110,17 +111,20 @@ class SE3Prior:
     rng : numpy.random.Generator, optional
         Draws that estimate the kept share (with ``support``; without it the
         share is taken as 1).
+    backend : {"auto", "numpy", "numba"}
+        Implementation of :meth:`inside_mass` (:mod:`ergoloc.localization.backends`).
     """
 
     def __init__(self, lower, upper, max_angle: float | None = None, *, support=None,
                  weights=None, centre=None, search_lower=None, search_upper=None,
                  margin: float = 0.0, min_mass: float = 0.8,
-                 rng: np.random.Generator | None = None):
+                 rng: np.random.Generator | None = None, backend: str = "auto"):
         self.lower, self.upper = check_box(lower, upper, names=("prior_lower", "prior_upper"),
                                            dim=3)
         if max_angle is not None:
             check_interval("prior_max_angle", max_angle, 0.0, np.pi, closed="right")
         self.max_angle = None if max_angle is None else float(max_angle)
+        self._compiled = use_compiled(backend)
         self.support = None
         if support is not None:
             pts = check_array("support", support, (None, 3))
@@ -175,9 +179,13 @@ class SE3Prior:
 
     def inside_mass(self, theta) -> np.ndarray:
         """Share of the support weight each pose ``(P, 6)`` keeps inside W, shape (P,)."""
-        moved = transform3.apply(np.asarray(theta, dtype=float).reshape(-1, 6), self.support,
-                                 self.centre)
-        return inside_share(moved, self.weights, self.search_lower, self.search_upper)
+        th = np.asarray(theta, dtype=float).reshape(-1, 6)
+        if self._compiled:
+            rot = transform3.rotation_matrix(transform3.quaternion_from_rotvec(th[:, 3:]))
+            return compiled("inside_mass3")(th, rot, self.support, self.weights, self.centre,
+                                            self.search_lower, self.search_upper)
+        return inside_share(transform3.apply(th, self.support, self.centre), self.weights,
+                            self.search_lower, self.search_upper)
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """``n`` poses ``(t, r)`` from the prior, shape (n, 6) (rejection when contained)."""
