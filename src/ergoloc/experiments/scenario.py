@@ -490,6 +490,9 @@ def _filter_table_schema(schema: dict) -> None:
 
 DEFAULT_EID_GRID = {2: 48, 3: 24}
 """Default cells per axis of the stage-2 information density's grid, by dimension."""
+DEFAULT_EID_PERIOD = {2: 0.5, 3: 1.0}
+"""Default seconds between the stage-2 information density's updates, by dimension (in 3-D
+one update costs about a hundred times a planar one; docs/design-notes.md)."""
 
 
 class LocalizeConfig(_Table):
@@ -519,8 +522,9 @@ class LocalizeConfig(_Table):
     """Particles of the filter."""
     x0: list[float]
     """Stage 2 start position in W, outside every moved object."""
-    eid_period: float = Field(default=0.5, gt=0)
-    """Seconds between recomputations of the expected information density."""
+    eid_period: float | None = Field(default=None, gt=0)
+    """Seconds between recomputations of the expected information density; default 0.5 in
+    2-D, 1.0 in 3-D."""
     eid_grid: int | None = Field(default=None, ge=2)
     """Cells per axis of the information density's grid over W; default 48 in 2-D, 24 in
     3-D."""
@@ -562,9 +566,9 @@ class LocalizeConfig(_Table):
         if not _inside(self.x0, self.search_lower, self.search_upper):
             raise ValueError(f"x0: must lie in the search space {self.search_lower} - "
                              f"{self.search_upper}, got {self.x0}")
-        if self.eid_grid is not None:
-            return self
-        return self.model_copy(update={"eid_grid": DEFAULT_EID_GRID[dim]})
+        defaults = {"eid_grid": DEFAULT_EID_GRID[dim], "eid_period": DEFAULT_EID_PERIOD[dim]}
+        missing = {k: v for k, v in defaults.items() if getattr(self, k) is None}
+        return self.model_copy(update=missing) if missing else self
 
     def _check_planar(self) -> None:
         _check_length("theta", self.theta, 3)
