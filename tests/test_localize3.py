@@ -39,7 +39,7 @@ def test_localize_in_3d_writes_se3_metrics(tmp_path, paper3d, true_model):
     assert 0.0 <= m["rotation_error"] <= np.pi
     assert result.estimates.shape == (result.t.size, 6)
     assert result.positions.shape == (result.t.size, 3)
-    assert m["global_searches"] == 0 and m["theta_global"] is None
+    assert m["theta_global"] is None or len(m["theta_global"]) == 6
     out = write_localize(result, tmp_path / "loc")
     names = {p.name for p in out.iterdir()}
     assert {"metrics.json", "estimates.csv", "trajectory.csv", "errors.png",

@@ -93,3 +93,35 @@ def test_planar_only_options_are_refused(problem):
                        jitter_floor=(0.01, 0.01, 0.01))
     with pytest.raises(ValueError, match="prior_max_angle"):
         ParticleFilter(lik, LOWER, UPPER, 10, rng=np.random.default_rng(0), prior_max_angle=4.0)
+
+
+def test_mode_mixture_density_is_normalized_in_the_prior_measure():
+    from ergoloc.localization.se3_search import SE3ModeMixture
+
+    prior = SE3Prior([0.3] * 3, [0.9] * 3)
+    mix = SE3ModeMixture(np.array([[0.6, 0.6, 0.6, 0.3, -0.2, 1.4]]), [0.0], (0.1, 0.5),
+                         prior, 0.0)
+    theta, log_q = mix.sample(1000, np.random.default_rng(6))
+    np.testing.assert_allclose(log_q, mix.log_density(theta))
+    # E_p[q / p] = the mass of q inside the prior's box (0.9973^3 at 3 sigma per axis).
+    draws = prior.sample(200_000, np.random.default_rng(7))
+    ratio = np.exp(mix.log_density(draws) - prior.log_pdf(draws))
+    assert np.mean(ratio) == pytest.approx(0.992, abs=0.08)
+
+
+def test_global_search_finds_the_pose(problem):
+    from ergoloc.localization.proposals import ContactProposal
+    from ergoloc.localization.se3_search import SE3Search
+
+    lik = problem[0]
+    rng = np.random.default_rng(7)
+    pts = 0.6 + 0.5 * (rng.random((400, 3)) - 0.5)
+    y = lik.prob_contact(TRUTH, pts)[0] > 0.5
+    prior = SE3Prior(LOWER, UPPER, MAX_ANGLE)
+    search = SE3Search(lik, prior, ContactProposal(lik.model, prior), (0.05, 0.1))
+    result = search.search(pts, y, np.ones(400), np.random.default_rng(8))
+    assert result.modes.shape[1] == 6 and np.allclose(result.modes[0], result.polished)
+    # The bump is symmetric under half turns about its axes: any pose as likely as the
+    # truth is a correct answer.
+    assert result.polished_log_likelihood >= lik.log_likelihood(TRUTH, pts, y)[0] - 1.0
+    assert np.all(np.diff(result.mode_log_likelihood) <= 0)

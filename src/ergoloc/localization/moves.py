@@ -39,8 +39,10 @@ parametrization) and proposes ``(t + delta_t, R exp([delta_r]_x))``, which is
 symmetric (the reverse move is ``-delta`` and the Haar measure is
 invariant); :class:`SE3ContactSetMove` takes the rotation as
 ``R exp([sigma n]_x)``, ``n ~ N(0, I)``, or from the prior (probability 1/2
-each, symmetric on the prior's support).  The recovery kernel serves both
-groups; the global search is planar only.
+each, symmetric on the prior's support); :class:`SE3GlobalMove` proposes
+around the modes of a randomized search
+(:mod:`ergoloc.localization.se3_search`) on the planar kernel's schedule.
+The recovery kernel serves both groups.
 
 Recommended import::
 
@@ -60,6 +62,7 @@ from ergoloc.localization.mode_mixture import ModeMixture
 from ergoloc.localization.prior import BoxPrior
 from ergoloc.localization.proposals import ContactProposal
 from ergoloc.localization.resampling import normalize_log_weights
+from ergoloc.localization.se3_search import SE3ModeMixture, SE3Search
 from ergoloc.models import GridModel
 from ergoloc.world import transform3
 from ergoloc.world.transform import wrap_angle
@@ -368,14 +371,19 @@ class GlobalMove(Move):
             self.optimum_ll += float(likelihood.log_likelihood(self.result.polished[None],
                                                                points, readings)[0])
 
-    def search_history(self, state, history) -> SearchResult:
-        """The certified search of the whole history, started from the best particle and the
-        last optimum (its incumbents)."""
+    #: The proposal around the search's modes.
+    mixture = ModeMixture
+
+    def _incumbents(self, state) -> np.ndarray:
         best = state.particles[int(np.argmax(state.log_likelihood))]
-        incumbents = best[None] if self.result is None else np.stack([best,
-                                                                      self.result.polished])
+        return best[None] if self.result is None else np.stack([best, self.result.polished])
+
+    def search_history(self, state, history, rng: np.random.Generator | None = None
+                       ) -> SearchResult:
+        """The certified search of the whole history, started from the best particle and the
+        last optimum (its incumbents); ``rng`` is not used (the search is deterministic)."""
         return self.search.search(history.points, history.readings, history.counts,
-                                  incumbents=incumbents)
+                                  incumbents=self._incumbents(state))
 
     def due(self, n_contacts: int, n_readings: int, best_ll: float) -> str | None:
         """``"search"``, ``"moves"`` (with the last modes) or None."""
@@ -398,18 +406,33 @@ class GlobalMove(Move):
         h = context.history
         if len(h) == 0:
             return False
-        self.result = self.search_history(state, h)
+        self.result = self.search_history(state, h, rng)
         self.searches += 1
         self.optimum_ll = self.result.polished_log_likelihood
         self._last_readings = h.n_readings
-        self._mixture = ModeMixture(self.result.modes, self.result.mode_log_likelihood,
-                                    self.std, context.prior, self.prior_share)
+        self._mixture = self.mixture(self.result.modes, self.result.mode_log_likelihood,
+                                     self.std, context.prior, self.prior_share)
         return True
 
     def propose(self, state, rng):
         proposal, log_q_new = self._mixture.sample(state.size, rng)
         log_q_old = self._mixture.log_density(state.particles)
         return np.arange(state.size), proposal, log_q_old - log_q_new
+
+
+class SE3GlobalMove(GlobalMove):
+    """:class:`GlobalMove` in SE(3): the randomized search of
+    :class:`~ergoloc.localization.se3_search.SE3Search` and independence proposals of
+    :class:`~ergoloc.localization.se3_search.SE3ModeMixture` around its modes."""
+
+    mixture = SE3ModeMixture
+
+    def search_history(self, state, history, rng: np.random.Generator | None = None):
+        """The randomized search of the whole history (``rng`` draws its candidates)."""
+        if rng is None:
+            raise ValueError("rng: the SE(3) search needs a generator")
+        return self.search.search(history.points, history.readings, history.counts, rng,
+                                  incumbents=self._incumbents(state))
 
 
 class RecoveryMove(Move):
@@ -487,9 +510,14 @@ def make_moves(likelihood, prior: BoxPrior, settings, floor: np.ndarray) -> dict
     if contact is not None:
         moves["contact_set"] = contact_move(contact, settings.proposal_fraction,
                                             float(np.min(floor[likelihood.dim:])))
-    if settings.global_sweeps and isinstance(model, GridModel) and not se3:
-        search = GlobalSearch(likelihood, prior, resolution=settings.global_resolution)
-        moves["global"] = GlobalMove(search, settings.global_std, settings.global_prior_share,
-                                     settings.global_first, settings.global_period,
-                                     settings.global_margin)
+    if settings.global_sweeps and isinstance(model, GridModel):
+        if se3:
+            kind, search = SE3GlobalMove, SE3Search(likelihood, prior, contact,
+                                                    settings.estimate_window)
+        else:
+            kind, search = GlobalMove, GlobalSearch(likelihood, prior,
+                                                    resolution=settings.global_resolution)
+        moves["global"] = kind(search, settings.global_std, settings.global_prior_share,
+                               settings.global_first, settings.global_period,
+                               settings.global_margin)
     return moves

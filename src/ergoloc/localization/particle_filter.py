@@ -22,7 +22,8 @@ leaves ``pi_n`` invariant, weights untouched), the settings are
    of ``mh_steps`` as fit in ``mh_budget``);
 4. **global moves** on their own schedule (:class:`~ergoloc.localization.moves.GlobalMove`):
    the certified global search of the whole history and independence
-   sweeps around its modes (planar only).
+   sweeps around its modes (in SE(3) a randomized search,
+   :mod:`ergoloc.localization.se3_search`).
 
 In SE(3) the prior is :func:`~ergoloc.localization.prior3.se3_filter_prior`
 (a translation box and a uniform rotation ball, optionally contained), the
@@ -173,7 +174,7 @@ class ParticleFilter:
         move = self.moves.get("global")
         if move is None or len(self.history) == 0:
             return None
-        return move.search_history(self.state, self.history)
+        return move.search_history(self.state, self.history, self.rng)
 
     def diagnostics(self) -> dict:
         """Filter health, to tell a search failure from a model error.
