@@ -15,8 +15,8 @@ Each kernel is the loop form of a numpy reference implementation:
 - :func:`log_likelihood3`, :func:`log_likelihood_serial3`, :func:`log_prob3`,
   :func:`information_matrix3` and :func:`inside_mass3` (of
   :meth:`ergoloc.localization.prior3.SE3Prior.inside_mass`), the same in SE(3) on a 3-D
-  :class:`~ergoloc.models.grid.GridModel` (trilinear lookups, the pose's
-  rotation matrix computed by numpy and passed in).
+  :class:`~ergoloc.models.grid.GridModel` (trilinear lookups, the poses'
+  rotation matrices computed in the kernel).
 
 The model lookups repeat the arithmetic of :func:`ergoloc.models.interp.interpolate`
 (2-D, bilinear between cell centres, clamped in the outer half cell, 0
@@ -251,6 +251,32 @@ def _lerp3(v, iz, iy, ix, oz, oy, ox, fx, fy, fz):
 
 
 @_jit
+def _rotations(theta):
+    """Rotation matrices ``exp([r]x)`` of the poses' rotation vectors, shape (P, 3, 3)
+    (the arithmetic of :func:`ergoloc.world.transform3.rotation_matrix` of
+    :func:`~ergoloc.world.transform3.quaternion_from_rotvec`)."""
+    rot = np.empty((theta.shape[0], 3, 3))
+    for j in range(theta.shape[0]):
+        rx, ry, rz = theta[j, 3], theta[j, 4], theta[j, 5]
+        angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+        half = 0.5 * angle
+        scale = math.sin(half) / angle if angle > 1e-8 else 0.5 - angle * angle / 48.0
+        w, x, y, z = math.cos(half), scale * rx, scale * ry, scale * rz
+        norm = math.sqrt(w * w + x * x + y * y + z * z)
+        w, x, y, z = w / norm, x / norm, y / norm, z / norm
+        rot[j, 0, 0] = 1 - 2 * (y * y + z * z)
+        rot[j, 0, 1] = 2 * (x * y - w * z)
+        rot[j, 0, 2] = 2 * (x * z + w * y)
+        rot[j, 1, 0] = 2 * (x * y + w * z)
+        rot[j, 1, 1] = 1 - 2 * (x * x + z * z)
+        rot[j, 1, 2] = 2 * (y * z - w * x)
+        rot[j, 2, 0] = 2 * (x * z - w * y)
+        rot[j, 2, 1] = 2 * (y * z + w * x)
+        rot[j, 2, 2] = 1 - 2 * (x * x + y * y)
+    return rot
+
+
+@_jit
 def _to_model3(rot, j, tx, ty, tz, px, py, pz, cx, cy, cz):
     """``R_j^T (s - t) + c`` of one point, and ``q = R_j^T (s - t)``."""
     dx, dy, dz = px - tx, py - ty, pz - tz
@@ -285,9 +311,10 @@ def _pose_log_likelihood3(theta, rot, j, points, readings, counts, values, lower
 
 
 @_parallel
-def log_likelihood3(theta, rot, points, readings, counts, values, lower, upper, centre, fp,
-                    gain, eps):
-    """:func:`log_likelihood` in SE(3): poses ``(P, 6)`` with their matrices ``(P, 3, 3)``."""
+def log_likelihood3(theta, points, readings, counts, values, lower, upper, centre, fp, gain,
+                    eps):
+    """:func:`log_likelihood` in SE(3), poses ``(P, 6)``."""
+    rot = _rotations(theta)
     out = np.zeros(theta.shape[0])
     for j in numba.prange(theta.shape[0]):
         out[j] = _pose_log_likelihood3(theta, rot, j, points, readings, counts, values, lower,
@@ -296,9 +323,10 @@ def log_likelihood3(theta, rot, points, readings, counts, values, lower, upper, 
 
 
 @_jit
-def log_likelihood_serial3(theta, rot, points, readings, counts, values, lower, upper, centre,
-                           fp, gain, eps):
+def log_likelihood_serial3(theta, points, readings, counts, values, lower, upper, centre, fp,
+                           gain, eps):
     """:func:`log_likelihood3` on one thread, the same numbers."""
+    rot = _rotations(theta)
     out = np.zeros(theta.shape[0])
     for j in range(theta.shape[0]):
         out[j] = _pose_log_likelihood3(theta, rot, j, points, readings, counts, values, lower,
@@ -307,8 +335,9 @@ def log_likelihood_serial3(theta, rot, points, readings, counts, values, lower, 
 
 
 @_jit
-def log_prob3(theta, rot, points, readings, values, lower, upper, centre, fp, gain, eps):
+def log_prob3(theta, points, readings, values, lower, upper, centre, fp, gain, eps):
     """:func:`log_prob` in SE(3), shape (P, N)."""
+    rot = _rotations(theta)
     out = np.empty((theta.shape[0], points.shape[0]))
     for j in range(theta.shape[0]):
         for n in range(points.shape[0]):
@@ -321,12 +350,13 @@ def log_prob3(theta, rot, points, readings, values, lower, upper, centre, fp, ga
 
 
 @_parallel
-def information_matrix3(theta, rot, weights, points, values, grad_x, grad_y, grad_z, lower,
-                        upper, centre, fp, gain, sigma2, floor):
+def information_matrix3(theta, weights, points, values, grad_x, grad_y, grad_z, lower, upper,
+                        centre, fp, gain, sigma2, floor):
     """:func:`information_matrix` in SE(3), shape (N, 6, 6): ``g = gain J^T dGamma`` with
     ``J^T v = (-R v, v x q)`` (:func:`ergoloc.world.transform3.inverse_jacobian_transpose`);
     the model gradient is passed as its three component grids."""
     nz, ny, nx = values.shape
+    rot = _rotations(theta)
     out = np.zeros((points.shape[0], 6, 6))
     for n in numba.prange(points.shape[0]):
         row = np.empty(6)
@@ -364,8 +394,9 @@ def information_matrix3(theta, rot, weights, points, values, grad_x, grad_y, gra
 
 
 @_jit
-def inside_mass3(theta, rot, support, weights, centre, lower, upper):
+def inside_mass3(theta, support, weights, centre, lower, upper):
     """:func:`inside_mass` in SE(3) (``SE3Prior.inside_mass``), shape (P,)."""
+    rot = _rotations(theta)
     out = np.zeros(theta.shape[0])
     for j in range(theta.shape[0]):
         total = 0.0

@@ -199,7 +199,8 @@ def information_density_from_matrix(matrix, regularization: float = 1e-2) -> np.
     if m.shape[0] == 0:
         return np.zeros(0)
     finite = np.all(np.isfinite(m), axis=(1, 2))
-    m = np.where(finite[:, None, None], m, 0.0)
+    if not np.all(finite):
+        m = np.where(finite[:, None, None], m, 0.0)
     trace = np.trace(m, axis1=1, axis2=2)
     top = float(np.max(trace))
     if not top > 0:

@@ -146,11 +146,10 @@ class ContactLikelihood:
         return np.log(np.clip(p1 if reading else 1.0 - p1, self.eps, 1.0 - self.eps))
 
     def kernel_poses(self, th: np.ndarray) -> tuple:
-        """Poses as the compiled kernels take them: with their cos and sin (SE(2)), with
-        their rotation matrices ``(P, 3, 3)`` (SE(3))."""
+        """Poses as the compiled kernels take them: with their cos and sin (SE(2)), alone
+        (SE(3): the kernels compute the rotation matrices)."""
         if self.dim == 3:
-            return (th, transform3.rotation_matrix(transform3.quaternion_from_rotvec(
-                th[:, 3:])))
+            return (np.ascontiguousarray(th),)
         return (th, np.cos(th[:, 2]), np.sin(th[:, 2]))
 
     def kernel(self, name: str):

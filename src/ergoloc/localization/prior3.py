@@ -181,9 +181,9 @@ class SE3Prior:
         """Share of the support weight each pose ``(P, 6)`` keeps inside W, shape (P,)."""
         th = np.asarray(theta, dtype=float).reshape(-1, 6)
         if self._compiled:
-            rot = transform3.rotation_matrix(transform3.quaternion_from_rotvec(th[:, 3:]))
-            return compiled("inside_mass3")(th, rot, self.support, self.weights, self.centre,
-                                            self.search_lower, self.search_upper)
+            return compiled("inside_mass3")(np.ascontiguousarray(th), self.support,
+                                            self.weights, self.centre, self.search_lower,
+                                            self.search_upper)
         return inside_share(transform3.apply(th, self.support, self.centre), self.weights,
                             self.search_lower, self.search_upper)
 

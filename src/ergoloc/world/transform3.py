@@ -63,12 +63,17 @@ def quaternion_from_rotvec(rotvec) -> np.ndarray:
         With ``w >= 0`` for angles up to pi.
     """
     r = np.asarray(rotvec, dtype=float)
-    angle = np.linalg.norm(r, axis=-1, keepdims=True)
+    angle = np.sqrt(np.sum(r * r, axis=-1, keepdims=True))
     half = 0.5 * angle
     # sin(a/2)/a, with its series 1/2 - a^2/48 for small angles.
-    scale = np.where(angle > _SMALL, np.sin(half) / np.maximum(angle, _SMALL),
-                     0.5 - angle * angle / 48.0)
-    return np.concatenate([np.cos(half), scale * r], axis=-1)
+    small = angle <= _SMALL
+    scale = np.sin(half) / np.where(small, 1.0, angle)
+    if np.any(small):
+        scale = np.where(small, 0.5 - angle * angle / 48.0, scale)
+    out = np.empty(r.shape[:-1] + (4,))
+    out[..., :1] = np.cos(half)
+    out[..., 1:] = scale * r
+    return out
 
 
 def rotvec_from_quaternion(quaternion) -> np.ndarray:
