@@ -33,7 +33,12 @@ from pathlib import Path
 import numpy as np
 
 from ergoloc.experiments.localize_stepper import LocalizeStepper
-from ergoloc.experiments.metrics import pose_errors, success_tolerance, time_to_converge
+from ergoloc.experiments.metrics import (
+    SUCCESS_TOLERANCE,
+    pose_errors,
+    success_tolerance,
+    time_to_converge,
+)
 from ergoloc.experiments.robots import physics_record, run_conditions, write_physics_animation
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
@@ -275,7 +280,7 @@ def _localize_figures(result: LocalizeResult, tmp: Path) -> None:
     plot_localization_snapshots(tmp / "localization.png", snapshots, loc.search_lower,
                                 loc.search_upper, true_outlines, result.positions, result.t,
                                 title=f"{sc.name}: {result.controller} localization")
-    plot_error_vs_time(tmp / "errors.png", result.t, trans, rot, thresholds=success_tolerance(2),
+    plot_error_vs_time(tmp / "errors.png", result.t, trans, rot, thresholds=SUCCESS_TOLERANCE,
                        title=f"{sc.name}: pose error ({result.controller})")
     animate_localization(tmp / "localize.gif", _figure_frames(result, result.frames),
                          loc.search_lower, loc.search_upper, true_outlines, result.positions,

@@ -2,10 +2,11 @@
 
 A scenario fixes the model frame P (``[domain]``, explored in stage 1), the
 objects sigma (``[[objects]]``, paper Sec. III), the robot and its sensor,
-the stage 1 exploration (Sec. V, Algorithm 2) and, for planar scenarios, the
-stage 2 localization (Sec. VI, Algorithm 3): the true motion
-``theta = (t_x, t_y, phi)`` with ``s_W = R(phi)(s_P - c_P) + t`` (``c_P`` the
-centre of the domain), the search space W and the uniform prior over theta.
+the stage 1 exploration (Sec. V, Algorithm 2) and, optionally, the stage 2
+localization (Sec. VI, Algorithm 3): the true motion ``theta = (t_x, t_y, phi)``
+with ``s_W = R(phi)(s_P - c_P) + t`` (``c_P`` the centre of the domain; in 3-D
+``theta = (t, r)``, ``r`` a rotation vector, ``s_W = R(r)(s_P - c_P) + t``),
+the search space W and the uniform prior over theta.
 
 Each key is described by the docstring under its field in the section
 classes below (:class:`DomainConfig`, the ``*Spec`` classes of
