@@ -493,7 +493,7 @@ DEFAULT_EID_GRID = {2: 48, 3: 24}
 """Default cells per axis of the stage-2 information density's grid, by dimension."""
 DEFAULT_EID_PERIOD = {2: 0.5, 3: 1.0}
 """Default seconds between the stage-2 information density's updates, by dimension (in 3-D
-one update costs about a hundred times a planar one; docs/design-notes.md)."""
+one update costs tens of times a planar one; docs/design-notes.md)."""
 
 
 class LocalizeConfig(_Table):
