@@ -43,7 +43,7 @@ def test_localize_in_3d_writes_se3_metrics(tmp_path, paper3d, true_model):
     out = write_localize(result, tmp_path / "loc")
     names = {p.name for p in out.iterdir()}
     assert {"metrics.json", "estimates.csv", "trajectory.csv", "errors.png",
-            "eid_slices.png"} <= names
+            "eid_slices.png", "localize.gif"} <= names
     assert json.loads((out / "metrics.json").read_text())["theta_est"] == m["theta_est"]
     header = (out / "estimates.csv").read_text().splitlines()[0]
     assert header.startswith("t,tx_est,ty_est,tz_est,rx_est,ry_est,rz_est,")
@@ -64,6 +64,7 @@ def test_a_planar_model_is_refused_in_3d(paper3d, paper_model):
         localize(paper3d, paper_model, duration=1.0)
 
 
+@pytest.mark.filterwarnings("ignore::UserWarning")
 def test_the_localize_environment_runs_in_3d(paper3d, true_model):
     pytest.importorskip("gymnasium")
     from gymnasium.utils.env_checker import check_env

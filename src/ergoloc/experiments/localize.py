@@ -46,6 +46,7 @@ from ergoloc.experiments.threads import one_thread
 from ergoloc.localization import ParticleFilter
 from ergoloc.models import GridModel
 from ergoloc.viz import (
+    animate_eid_slices,
     animate_localization,
     plot_eid_slices,
     plot_error_vs_time,
@@ -235,9 +236,10 @@ def write_localize(result: LocalizeResult, out, *, figures: bool = True,
     ESS), ``trajectory.csv`` (``t``, position, ``y_meas`` per sensor
     sample) and, with ``figures``, ``localization.png`` (snapshots like the
     paper's Fig. 5), ``errors.png``, ``localize.gif`` and, for a physics run,
-    ``physics.gif``; a 3-D run draws ``errors.png`` and ``eid_slices.png``
-    (:func:`~ergoloc.viz.plot_eid_slices`) instead of the planar snapshots and
-    animation.  ``overwrite`` replaces an existing, non-empty ``out`` (see
+    ``physics.gif``; a 3-D run draws ``errors.png``, ``eid_slices.png``
+    (:func:`~ergoloc.viz.plot_eid_slices`) and ``localize.gif``
+    (:func:`~ergoloc.viz.animate_eid_slices`) instead of the planar snapshots
+    and animation.  ``overwrite`` replaces an existing, non-empty ``out`` (see
     :mod:`~ergoloc.experiments.rundir`).
     """
     trans, rot = result.errors
@@ -268,6 +270,8 @@ def _localize_figures_3d(result: LocalizeResult, tmp: Path) -> None:
                     loc.search_lower, loc.search_upper, result.theta_true[:3], occupancy,
                     result.positions, result.t,
                     title=f"{sc.name}: {result.controller} localization")
+    animate_eid_slices(tmp / "localize.gif", result.frames, loc.search_lower, loc.search_upper,
+                       result.theta_true[:3], occupancy, result.positions, result.t)
 
 
 def _localize_figures(result: LocalizeResult, tmp: Path) -> None:

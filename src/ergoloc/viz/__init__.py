@@ -11,7 +11,11 @@ Recommended import::
     from ergoloc.viz import plot_likelihood_map, animate_localization
 """
 
-from ergoloc.viz.animations import animate_localization, animate_model_building
+from ergoloc.viz.animations import (
+    animate_eid_slices,
+    animate_localization,
+    animate_model_building,
+)
 from ergoloc.viz.comparison import plot_comparison_fig6, plot_median_error_bands
 from ergoloc.viz.gallery import plot_layout_gallery
 from ergoloc.viz.localization_plots import (
@@ -22,6 +26,7 @@ from ergoloc.viz.localization_plots import (
 from ergoloc.viz.model_maps import plot_likelihood_map, plot_likelihood_slices
 
 __all__ = [
+    "animate_eid_slices",
     "animate_localization",
     "animate_model_building",
     "plot_comparison_fig6",

@@ -277,3 +277,21 @@ def occupancy_contour(ax: Axes, occ: np.ndarray, lower: np.ndarray, upper: np.nd
         xs = cell_centres(lower[0], upper[0], layer.shape[1])
         ys = cell_centres(lower[1], upper[1], layer.shape[0])
         ax.contour(xs, ys, layer, levels=[0.5], colors=color, linewidths=1.4)
+
+
+def eid_slice(eid: np.ndarray | None, lower: np.ndarray, upper: np.ndarray, z: float
+              ) -> np.ndarray | None:
+    """The layer ``(ny, nx)`` of a 3-D EID ``(nz, ny, nx)`` containing height ``z``, divided
+    by the 99th percentile of its positive cells (None for None)."""
+    if eid is None:
+        return None
+    layer = min(eid.shape[0] - 1, max(0, int((z - lower[2]) / (upper[2] - lower[2])
+                                             * eid.shape[0])))
+    return scaled_to_percentile(eid[layer], 99.0)
+
+
+def draw_points(ax: Axes, points: np.ndarray, color: str) -> Line2D:
+    """Translations ``(P, >= 2)`` as dots in (x, y)."""
+    (dots,) = ax.plot(points[:, 0], points[:, 1], "o", color=color, markersize=3, alpha=0.6,
+                      zorder=5)
+    return dots

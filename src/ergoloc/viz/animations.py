@@ -8,6 +8,10 @@
 * :func:`animate_localization` -- the belief ``p(theta)`` contracting onto
   the true pose while the robot explores the expected information density
   (paper Fig. 5 over time, Algorithm 3).
+* :func:`animate_eid_slices` -- the same for a 3-D localization: the EID's
+  slice through the true translation's height, the sampled particles'
+  translations, the true translation and objects' outline on that slice
+  (as :func:`ergoloc.viz.plot_eid_slices`).
 
 The figure is built once with the first frame's content and its layout is
 frozen, so nothing jitters; each later frame redraws only the artists inside
@@ -18,7 +22,7 @@ GIF has exactly one frame per input frame.  Keep animations light: at most
 
 Recommended import::
 
-    from ergoloc.viz import animate_localization, animate_model_building
+    from ergoloc.viz import animate_eid_slices, animate_localization, animate_model_building
 """
 
 from __future__ import annotations
@@ -223,5 +227,63 @@ def animate_localization(path: str | os.PathLike, frames: Sequence[dict[str, Any
         art.belief.set_edgecolor(edge)
         layers.set_path(art.path, art.head, panels.until(traj, traj_t, snap.t))
         title.set_text(_localization_title(snap.t))
+
+    return save_gif(_record(fig, ax, len(snaps), show), out, fps)
+
+
+def animate_eid_slices(path: str | os.PathLike, frames: Sequence[dict[str, Any]],
+                       search_lower: ArrayLike, search_upper: ArrayLike,
+                       true_translation: ArrayLike, true_occupancy: ArrayLike,
+                       trajectory: ArrayLike, traj_t: ArrayLike, *, fps: float = 8,
+                       dpi: float = 72, max_frames: int = MAX_FRAMES) -> Path:
+    """GIF of a 3-D localization: one panel of :func:`ergoloc.viz.plot_eid_slices` per frame.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output ``.gif`` file.
+    frames : list of dict
+        Keys ``t``, ``eid`` (``(nz, ny, nx)`` or None) and ``particles``
+        (``(P, q)``, translation first), non-decreasing in ``t``, at most
+        ``max_frames``.
+    search_lower, search_upper, true_translation, true_occupancy, trajectory, traj_t
+        As in :func:`ergoloc.viz.plot_eid_slices`.
+    fps, dpi, max_frames
+        As in :func:`animate_localization`.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    out = output_path(path, GIF_SUFFIXES)
+    fps, dpi, max_frames = _check_gif_options(fps, dpi, max_frames)
+    snaps = check.frame_list("frames", frames, "dicts", max_frames)
+    lo, hi = check.box(search_lower, search_upper, 3)
+    truth = check.points("true_translation", np.reshape(true_translation, (1, -1)), 3, "1")[0]
+    occ = check.grid("true_occupancy", true_occupancy, 3, "mz, my, mx")
+    traj, times = check.timed_path(trajectory, traj_t, 3)
+    eids = [None if f.get("eid") is None else check.grid(f"frames[{i}].eid", f["eid"], 3,
+                                                         "nz, ny, nx")
+            for i, f in enumerate(snaps)]
+
+    fig = layers.new_figure((4.6, 4.2), dpi)
+    ax = fig.add_subplot()
+    layers.box_axes(ax, lo, hi)
+    image = layers.draw_eid(ax, layers.eid_slice(eids[0], lo, hi, truth[2]), lo, hi)
+    layers.occupancy_contour(ax, occ, lo, hi, truth[2], color=layers.TRUTH_COLOR)
+    ax.plot(truth[0], truth[1], "*", color=layers.TRUTH_COLOR, markersize=9, zorder=6)
+    dots = layers.draw_points(ax, np.asarray(snaps[0]["particles"], dtype=float),
+                              layers.BELIEF_COLOR)
+    upto = traj[times <= snaps[0]["t"] + 1e-9, :2]
+    line = layers.draw_path(ax, upto, layers.LOCALIZE_COLOR, linewidth=0.8)
+    head = layers.draw_head(ax, upto, layers.LOCALIZE_COLOR)
+    title = ax.set_title(_localization_title(snaps[0]["t"]))
+
+    def show(i: int) -> None:
+        layers.set_eid(image, layers.eid_slice(eids[i], lo, hi, truth[2]))
+        part = np.asarray(snaps[i]["particles"], dtype=float)
+        dots.set_data(part[:, 0], part[:, 1])
+        layers.set_path(line, head, traj[times <= snaps[i]["t"] + 1e-9, :2])
+        title.set_text(_localization_title(snaps[i]["t"]))
 
     return save_gif(_record(fig, ax, len(snaps), show), out, fps)

@@ -217,17 +217,14 @@ def plot_eid_slices(path: str | os.PathLike, snapshots: Sequence[dict[str, Any]]
                                                              "nz, ny, nx")
         layers.box_axes(ax, lo, hi)
         if eid is not None:
-            layer = min(eid.shape[0] - 1, int((truth[2] - lo[2]) / (hi[2] - lo[2])
-                                              * eid.shape[0]))
-            layers.draw_eid(ax, layers.scaled_to_percentile(eid[layer], 99.0), lo, hi)
+            layers.draw_eid(ax, layers.eid_slice(eid, lo, hi, truth[2]), lo, hi)
         layers.occupancy_contour(ax, occ, lo, hi, truth[2], color=layers.TRUTH_COLOR)
-        part = np.asarray(snap["particles"], dtype=float)
-        ax.plot(part[:, 0], part[:, 1], "o", color=layers.BELIEF_COLOR, markersize=3, alpha=0.6)
+        layers.draw_points(ax, np.asarray(snap["particles"], dtype=float), layers.BELIEF_COLOR)
         ax.plot(truth[0], truth[1], "*", color=layers.TRUTH_COLOR, markersize=9)
         layers.draw_path(ax, traj[times <= snap["t"] + 1e-9, :2], layers.LOCALIZE_COLOR,
                          linewidth=0.8)
         ax.set_title(f"t = {snap['t']:.1f} s, z = {truth[2]:.2f}", fontsize=8)
-    fig.legend(handles=[layers.line_handle(layers.BELIEF_COLOR, "belief samples (t)",
+    fig.legend(handles=[layers.line_handle(layers.BELIEF_COLOR, "belief samples (translation)",
                                            linestyle="none", marker="o"),
                         layers.outline_handle(layers.TRUTH_COLOR, "ground truth"),
                         layers.line_handle(layers.LOCALIZE_COLOR, "trajectory")],
