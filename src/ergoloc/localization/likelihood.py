@@ -19,8 +19,13 @@ A reading history is summed as ``sum_n c_n log p(y_n | theta, x_n)`` with
 optional integer multiplicities ``c_n`` (see
 :class:`ergoloc.localization.history.MeasurementHistory`).  Evaluation runs
 in blocks of at most ``max_block`` (pose, point) pairs to bound memory; on a
-2-D :class:`~ergoloc.models.grid.GridModel` it runs in a compiled loop when
+:class:`~ergoloc.models.grid.GridModel` it runs in a compiled loop when
 the extra ``fast`` is installed (:mod:`ergoloc.localization.backends`).
+
+The moved model's dimension follows the model's: a 2-D model is moved in
+SE(2) with poses ``(t_x, t_y, phi)`` (:mod:`ergoloc.world.transform`), a 3-D
+model in SE(3) with poses ``(t, r)``, ``r`` a rotation vector
+(:mod:`ergoloc.world.transform3`).
 
 Recommended import::
 
@@ -32,26 +37,22 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.localization.backends import PARALLEL_WORK, compiled, use_compiled
-from ergoloc.localization.measurement import check_model, model_probability
+from ergoloc.localization.measurement import check_model, model_dim, model_probability
 from ergoloc.models.base import check_points
 from ergoloc.models.grid import GridModel
 from ergoloc.validation import check_integer, check_interval, check_noise_rates
+from ergoloc.world import transform, transform3
 from ergoloc.world.sensor import contact_gain, reading_probability
-from ergoloc.world.transform import inverse
+
+#: Per model dimension v: the pose dimension k and ``g(theta)^{-1} s``.
+POSE_MAPS = {2: (3, transform.inverse), 3: (6, transform3.inverse)}
 
 
-def _as_theta(theta) -> np.ndarray:
-    th = np.asarray(theta, dtype=float)
-    if th.ndim != 2 or th.shape[1] != 3:
-        raise ValueError(f"theta: must have shape (P, 3), got {th.shape}")
-    return th
-
-
-def _as_points(points) -> np.ndarray:
-    pts = np.asarray(points, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ValueError(f"points: must have shape (N, 2), got {pts.shape}")
-    return pts
+def _as_array(name: str, value, width: int, rows: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise ValueError(f"{name}: must have shape ({rows}, {width}), got {arr.shape}")
+    return arr
 
 
 def as_readings(readings, n: int) -> np.ndarray:
@@ -83,8 +84,15 @@ class ContactLikelihood:
         Largest number of (pose, point) pairs evaluated at once (>= 1).
     backend : {"auto", "numpy", "numba"}
         Implementation of :meth:`log_prob` and :meth:`log_likelihood` on a
-        2-D :class:`~ergoloc.models.grid.GridModel` (other models always use
+        :class:`~ergoloc.models.grid.GridModel` (other models always use
         numpy); see :mod:`ergoloc.localization.backends`.
+
+    Attributes
+    ----------
+    dim : int
+        Dimension v of the model and of the search-space points (2 or 3).
+    pose_dim : int
+        Dimension k of a pose theta: 3 in SE(2), 6 in SE(3).
     """
 
     def __init__(self, model, false_positive: float = 0.0, false_negative: float = 0.0,
@@ -95,10 +103,12 @@ class ContactLikelihood:
         self.eps = check_interval("eps", eps, 0.0, 0.5, closed="neither")
         self.max_block = check_integer("max_block", max_block, 1)
         self.model = model
+        self.dim = model_dim(model)
+        self.pose_dim, self._inverse = POSE_MAPS[self.dim]
         self.centre = np.asarray(model.centre, dtype=float)
         self.backend = backend
-        self._compiled = (use_compiled(backend) and isinstance(model, GridModel)
-                          and model.dim == 2)
+        self._compiled = use_compiled(backend) and isinstance(model, GridModel)
+        self._suffix = "" if self.dim == 2 else "3"
 
     @property
     def log_floor(self) -> float:
@@ -120,7 +130,7 @@ class ContactLikelihood:
 
     @property
     def uses_compiled(self) -> bool:
-        """Whether the compiled kernels evaluate this likelihood (2-D grid model, numba)."""
+        """Whether the compiled kernels evaluate this likelihood (grid model, numba)."""
         return self._compiled
 
     def noisy_contact(self, p) -> np.ndarray:
@@ -135,34 +145,78 @@ class ContactLikelihood:
         p1 = self.noisy_contact(np.asarray(p, dtype=float))
         return np.log(np.clip(p1 if reading else 1.0 - p1, self.eps, 1.0 - self.eps))
 
+    def kernel_poses(self, th: np.ndarray) -> tuple:
+        """Poses as the compiled kernels take them: with their cos and sin (SE(2)), alone
+        (SE(3): the kernels compute the rotation matrices)."""
+        if self.dim == 3:
+            return (np.ascontiguousarray(th),)
+        return (th, np.cos(th[:, 2]), np.sin(th[:, 2]))
+
+    def kernel(self, name: str):
+        """The compiled kernel ``name`` of this likelihood's dimension."""
+        return compiled(name + self._suffix)
+
     def _kernel_args(self, th: np.ndarray, pts: np.ndarray) -> tuple:
-        """Leading arguments of the compiled kernels: poses, their cos and sin, points."""
-        check_points(pts, 2)
-        return (th, np.cos(th[:, 2]), np.sin(th[:, 2]), pts)
+        """Leading arguments of the compiled kernels: poses (:meth:`kernel_poses`), points."""
+        check_points(pts, self.dim)
+        return (*self.kernel_poses(th), pts)
 
     def _kernel_model(self) -> tuple:
         """Trailing arguments of the compiled kernels: the model grid and the noise."""
         m = self.model
         return (m.values, m.lower, m.upper, self.centre, self.false_positive, self.gain, self.eps)
 
+    def to_model(self, theta, points) -> np.ndarray:
+        """``s_bar = g(theta)^{-1} s`` for poses ``(P, k)`` and points ``(N, v)``: (P, N, v)."""
+        return self._inverse(theta, points, self.centre)
+
+    def pullback(self, theta, points, model_points, vectors) -> np.ndarray:
+        """``J^T v`` with ``J = d s_bar / d theta`` (v x k; SE(3): in the local
+        parametrization of :mod:`ergoloc.world.transform3`).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (P, k)
+        points : ndarray, shape (N, v)
+            Search-space points s.
+        model_points : ndarray, shape (P, N, v)
+            Their images ``s_bar = g(theta)^{-1} s`` (:meth:`to_model`).
+        vectors : ndarray, shape (P, N, v)
+            Model-frame vectors ``v`` at ``s_bar``.
+
+        Returns
+        -------
+        ndarray, shape (P, N, k)
+        """
+        if self.dim == 3:
+            return transform3.inverse_jacobian_transpose(theta, model_points - self.centre,
+                                                         vectors)
+        jac = transform.inverse_jacobian(theta, points, self.centre)
+        return jac[..., 0, :] * vectors[..., 0:1] + jac[..., 1, :] * vectors[..., 1:2]
+
+    def _as_theta(self, theta) -> np.ndarray:
+        return _as_array("theta", theta, self.pose_dim, "P")
+
+    def _as_points(self, points) -> np.ndarray:
+        return _as_array("points", points, self.dim, "N")
+
     def _contact_block(self, theta: np.ndarray, points: np.ndarray) -> np.ndarray:
-        return self.noisy_contact(model_probability(self.model, inverse(theta, points,
-                                                                        self.centre)))
+        return self.noisy_contact(model_probability(self.model, self.to_model(theta, points)))
 
     def prob_contact(self, theta, points) -> np.ndarray:
         """P(y = 1 | theta, x), clipped to ``[eps, 1 - eps]``.
 
         Parameters
         ----------
-        theta : array_like, shape (P, 3)
-        points : array_like, shape (N, 2)
+        theta : array_like, shape (P, k)
+        points : array_like, shape (N, v)
             Search-space points x.
 
         Returns
         -------
         ndarray, shape (P, N)
         """
-        th, pts = _as_theta(theta), _as_points(points)
+        th, pts = self._as_theta(theta), self._as_points(points)
         out = np.empty((th.shape[0], pts.shape[0]))
         for rows, cols in self._blocks(th.shape[0], pts.shape[0]):
             out[rows, cols] = self._contact_block(th[rows], pts[cols])
@@ -173,8 +227,8 @@ class ContactLikelihood:
 
         Parameters
         ----------
-        theta : array_like, shape (P, 3)
-        points : array_like, shape (N, 2)
+        theta : array_like, shape (P, k)
+        points : array_like, shape (N, v)
         readings : array_like of {0, 1}, shape (N,)
 
         Returns
@@ -182,10 +236,10 @@ class ContactLikelihood:
         ndarray, shape (P, N)
             Values in ``[log(eps), log(1 - eps)]`` (NaN only if the model returns NaN).
         """
-        th, pts = _as_theta(theta), _as_points(points)
+        th, pts = self._as_theta(theta), self._as_points(points)
         y = as_readings(readings, pts.shape[0])
         if self._compiled:
-            return compiled("log_prob")(*self._kernel_args(th, pts), y, *self._kernel_model())
+            return self.kernel("log_prob")(*self._kernel_args(th, pts), y, *self._kernel_model())
         out = np.empty((th.shape[0], pts.shape[0]))
         for rows, cols in self._blocks(th.shape[0], pts.shape[0]):
             p1 = self._contact_block(th[rows], pts[cols])
@@ -197,8 +251,8 @@ class ContactLikelihood:
 
         Parameters
         ----------
-        theta : array_like, shape (P, 3)
-        points : array_like, shape (N, 2)
+        theta : array_like, shape (P, k)
+        points : array_like, shape (N, v)
         readings : array_like of {0, 1}, shape (N,)
         counts : array_like of int, shape (N,), optional
             Multiplicity ``c_n >= 0`` of each reading (default 1).
@@ -207,7 +261,7 @@ class ContactLikelihood:
         -------
         ndarray, shape (P,)
         """
-        th, pts = _as_theta(theta), _as_points(points)
+        th, pts = self._as_theta(theta), self._as_points(points)
         y = as_readings(readings, pts.shape[0])
         if counts is None:
             c = np.ones(pts.shape[0])
@@ -218,8 +272,7 @@ class ContactLikelihood:
         if self._compiled:
             kernel = ("log_likelihood" if th.shape[0] * pts.shape[0] >= PARALLEL_WORK
                       else "log_likelihood_serial")
-            return compiled(kernel)(*self._kernel_args(th, pts), y, c,
-                                              *self._kernel_model())
+            return self.kernel(kernel)(*self._kernel_args(th, pts), y, c, *self._kernel_model())
         out = np.zeros(th.shape[0])
         for rows, cols in self._blocks(th.shape[0], pts.shape[0]):
             p1 = self._contact_block(th[rows], pts[cols])

@@ -32,6 +32,8 @@ from matplotlib.image import AxesImage
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
+from ergoloc.grids import cell_centres
+
 LIKELIHOOD_CMAP = "Greys"
 # The light 70 % of YlOrBr, so black and green stay readable on the densest regions.
 EID_CMAP = ListedColormap(colormaps["YlOrBr"](np.linspace(0.0, 0.7, 256)), name="eid")
@@ -263,3 +265,33 @@ def outline_handle(color: str, label: str) -> Patch:
 def belief_handle(color: str, label: str = "belief samples") -> Patch:
     """A legend entry for transparent belief shapes."""
     return Patch(facecolor=to_rgba(color, 0.35), edgecolor=color, label=label)
+
+
+def occupancy_contour(ax: Axes, occ: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                      z: float, color: str = OBJECT_COLOR) -> None:
+    """Outline the 0.5 level of the occupancy layer nearest to height ``z``."""
+    mz = occ.shape[0]
+    idx = min(mz - 1, int(np.floor((z - lower[2]) / (upper[2] - lower[2]) * mz)))
+    layer = occ[idx]
+    if min(layer.shape) >= 2 and layer.min() < 0.5 < layer.max():
+        xs = cell_centres(lower[0], upper[0], layer.shape[1])
+        ys = cell_centres(lower[1], upper[1], layer.shape[0])
+        ax.contour(xs, ys, layer, levels=[0.5], colors=color, linewidths=1.4)
+
+
+def eid_slice(eid: np.ndarray | None, lower: np.ndarray, upper: np.ndarray, z: float
+              ) -> np.ndarray | None:
+    """The layer ``(ny, nx)`` of a 3-D EID ``(nz, ny, nx)`` containing height ``z``, divided
+    by the 99th percentile of its positive cells (None for None)."""
+    if eid is None:
+        return None
+    layer = min(eid.shape[0] - 1, max(0, int((z - lower[2]) / (upper[2] - lower[2])
+                                             * eid.shape[0])))
+    return scaled_to_percentile(eid[layer], 99.0)
+
+
+def draw_points(ax: Axes, points: np.ndarray, color: str) -> Line2D:
+    """Translations ``(P, >= 2)`` as dots in (x, y)."""
+    (dots,) = ax.plot(points[:, 0], points[:, 1], "o", color=color, markersize=3, alpha=0.6,
+                      zorder=5)
+    return dots
