@@ -86,10 +86,10 @@ def main() -> dict:
     contacts = x[y == 1]
 
     pf = _warm_filter(model, warm)
-    pf.resample_threshold = 1e-9
+    pf.settings = pf.settings.updated(resample_threshold=1e-9)
     update_ms = _median_update_ms(pf, free[:50], 0)
     contact_ms = _median_update_ms(pf, contacts[:10], 1)
-    pf.resample_threshold = 1.0
+    pf.settings = pf.settings.updated(resample_threshold=1.0)
     before = pf.diagnostics()["resamples"]
     move_ms = _median_update_ms(pf, free[50:60], 0)
     forced = pf.diagnostics()["resamples"] - before
@@ -112,7 +112,7 @@ def main() -> dict:
         "update_contact_ms": round(contact_ms, 3),
         "update_resample_move_ms": round(move_ms, 3),
         "resample_moves_timed": int(forced),
-        "mh_steps": pf.mh_steps,
+        "mh_steps": pf.settings.mh_steps,
         "eid_grid_48_ms": round(eid_ms, 3),
         "eid_samples": 100,
         "run_60s": {
