@@ -12,7 +12,7 @@ from ergoloc.experiments.bundled import bundled_scenarios, resolve_scenario
 from ergoloc.localization.filter_settings import FilterSettings
 
 SECTIONS = ("name", "description", "domain", "objects", "robot", "sensor", "explore", "localize",
-            "faults")
+            "faults", "ergodic")
 
 
 @pytest.fixture(scope="module")

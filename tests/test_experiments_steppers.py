@@ -55,3 +55,12 @@ def test_steppers_validate_their_input(paper, paper_model):
         ExploreStepper(paper, learner="tree")
     with pytest.raises(ValueError, match="particles"):
         LocalizeStepper(paper, paper_model, particles=1)
+
+
+def test_the_ergodic_basis_reaches_both_stages_controllers(paper, paper_model):
+    from ergoloc.experiments.scenario import ErgodicConfig
+
+    scenario = paper.model_copy(update={"ergodic": ErgodicConfig(basis=6)})
+    assert ExploreStepper(scenario, seed=0).controller.basis.n_coeffs == 6
+    assert LocalizeStepper(scenario, paper_model, seed=0).controller.basis.n_coeffs == 6
+    assert LocalizeStepper(paper, paper_model, seed=0).controller.basis.n_coeffs == 10

@@ -134,6 +134,12 @@ def test_optional_keys_override_defaults():
     assert scenario_from_dict(_parse(collision)).sensor.mode == "collision"
 
 
+def test_ergodic_section_is_optional():
+    s = scenario_from_dict(_parse(PAPER_2D + "\n[ergodic]\nbasis = 6\n"))
+    assert s.ergodic.basis == 6
+    assert scenario_from_dict(_parse(PAPER_2D)).ergodic.basis == 10
+
+
 def test_periodic_angle_in_prior():
     wrapped = PAPER_2D.replace("theta = [0.5, 0.6, -1.1]", f"theta = [0.5, 0.6, {-1.1 + 2 * PI}]")
     assert scenario_from_dict(_parse(wrapped)).localize.theta[2] == pytest.approx(-1.1 + 2 * PI)
@@ -155,6 +161,8 @@ CIRCLE = 'shape = "circle"\ncenter = [0.25, 0.70]\nradius = 0.10'
 BAD_2D = [
     # (replacements, field path, problem)
     ([("radius = 0.10", "radius = -0.1")], "objects[0].radius", "must be > 0, got -0.1"),
+    ([("[sensor]", "[ergodic]\nbasis = 1\n\n[sensor]")], "ergodic.basis",
+     "must be >= 2, got 1"),
     ([("radius = 0.10", 'radius = "big"')], "objects[0].radius", "must be a number"),
     ([("radius = 0.10", "radius = inf")], "objects[0].radius", "must be finite"),
     ([('shape = "circle"', 'shape = "hexagon"')], "objects[0].shape", "unknown shape 'hexagon'"),

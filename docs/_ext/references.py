@@ -17,7 +17,7 @@ import re
 
 SCENARIO_MARKER = "<!-- generated: scenario reference -->"
 CLI_MARKER = "<!-- generated: command line reference -->"
-SECTIONS = ("domain", "objects", "robot", "sensor", "explore", "localize")
+SECTIONS = ("domain", "objects", "robot", "sensor", "explore", "localize", "faults", "ergodic")
 
 
 def on_page_markdown(markdown, page, config, files):

@@ -105,7 +105,8 @@ class ExploreStepper(StageStepper):
                                     random_state=integer_seed(streams["learner"]),
                                     **_learner_params(scenario, learner))
         self.controller = InformedController(controller, scenario.dynamics(), lower, upper,
-                                             self.dt, streams["controller"])
+                                             self.dt, streams["controller"],
+                                             n_coeffs=scenario.ergodic.basis)
         self.robot = make_robot(scenario, "explore", streams["sensor"], streams["robot"],
                                 streams["faults"], dry_run=dry_run)
         self.frames: list = []

@@ -105,7 +105,8 @@ class LocalizeStepper(StageStepper):
                                  settings=loc.filter_settings(),
                                  prior_max_angle=loc.prior_max_angle)
         self.controller = InformedController(controller, scenario.dynamics(), self._lower,
-                                             self._upper, self.dt, streams["controller"])
+                                             self._upper, self.dt, streams["controller"],
+                                             n_coeffs=scenario.ergodic.basis)
         self.robot = make_robot(scenario, "localize", streams["sensor"], streams["robot"],
                                 streams["faults"], dry_run=dry_run)
         self._eid_shape = (loc.eid_grid,) * scenario.dim

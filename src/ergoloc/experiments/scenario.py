@@ -11,7 +11,8 @@ the search space W and the uniform prior over theta.
 Each key is described by the docstring under its field in the section
 classes below (:class:`DomainConfig`, the ``*Spec`` classes of
 ``[[objects]]``, :class:`RobotConfig`, :class:`SensorConfig`,
-:class:`ExploreConfig`, :class:`LocalizeConfig`, :class:`FaultsConfig`); the
+:class:`ExploreConfig`, :class:`LocalizeConfig`, :class:`FaultsConfig`,
+:class:`ErgodicConfig`); the
 same descriptions make the JSON schema of :func:`scenario_json_schema`
 (``ergoloc schema``) and the scenario reference of the documentation.  The
 free-form tables ``[robot.options]`` and ``[explore.learner_options]`` are
@@ -434,6 +435,15 @@ class FaultsConfig(_Table):
         return self.dropout > 0 or bool(self.tracker_outages)
 
 
+class ErgodicConfig(_Table):
+    """``[ergodic]``: the ergodic controller of both stages (paper Sec. III)."""
+
+    basis: int = Field(default=10, ge=2, le=64)
+    """Cosine basis functions per axis of the target's and the trajectory's coefficients
+    (paper Eq. 2-3): ``basis ** dim`` coefficients; more resolve finer targets at a cost
+    linear in their number."""
+
+
 class ExploreConfig(_Table):
     """``[explore]``: stage 1 (measurement model construction)."""
 
@@ -624,6 +634,8 @@ class Scenario(_Table):
     """Stage 2, localization of the moved environment (SE(2) in 2-D, SE(3) in 3-D; optional)."""
     faults: FaultsConfig = Field(default_factory=FaultsConfig)
     """Faults injected into the simulated backends (optional; none by default)."""
+    ergodic: ErgodicConfig = Field(default_factory=ErgodicConfig)
+    """The ergodic controller (optional; the defaults are those of the paper's figures)."""
 
     _source: str = PrivateAttr(default="<scenario>")
 
