@@ -209,7 +209,7 @@ def test_floor_rebounds_off_objects_and_stays_in_its_box():
 
 def test_dry_run_robot_refuses_a_simulated_backend():
     env = Environment([Circle([0.5, 0.5], 0.1)])
-    with pytest.raises(ValueError, match="backend: a dry run needs a hardware backend"):
+    with pytest.raises(ValueError, match="^backend: must be one of sphero, ros"):
         dry_run_robot("mujoco", env, [0, 0], [1, 1], [0.1, 0.1])
 
 

@@ -209,3 +209,9 @@ def test_missing_roslibpy_gives_one_line_error(monkeypatch):
     robot = RosRobot(host="127.0.0.1", port=1)
     with pytest.raises(ImportError, match=r"pip install 'ergoloc\[ros\]'"):
         robot.reset()
+
+
+@pytest.mark.parametrize("field", ["cmd_topic", "pose_topic", "collision_topic"])
+def test_empty_topic_names_are_refused(field):
+    with pytest.raises(ValueError, match=f"^{field}: must be a non-empty string"):
+        RosRobot(host="127.0.0.1", port=1, **{field: ""})

@@ -20,6 +20,7 @@ from ergoloc.validation import (
     check_positive_array,
     check_rate,
     check_settings,
+    check_text,
     check_weights,
 )
 
@@ -62,6 +63,8 @@ def test_valid_values_come_back_in_their_working_type():
     (lambda: check_choice("mode", "sonar", ("overlap", "collision")),
      r"^mode: must be one of overlap, collision, got 'sonar'$"),
     (lambda: check_generator("rng", 3), r"^rng: must be a numpy.random.Generator, got int$"),
+    (lambda: check_text("cmd_topic", ""), r"^cmd_topic: must be a non-empty string, got ''$"),
+    (lambda: check_text("cmd_topic", 3), r"^cmd_topic: must be a non-empty string, got 3$"),
     (lambda: check_array("x", [1, 2, 3], (2,)), r"^x: must have shape \(2,\), got shape \(3,\)$"),
     (lambda: check_array("x", [1, np.nan]), r"^x: must be finite, got \[1\.0, nan\]$"),
     (lambda: check_array("x", "a"), r"^x: must be a numeric array"),

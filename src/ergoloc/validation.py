@@ -130,6 +130,13 @@ def check_choice(name: str, value, choices):
     return value
 
 
+def check_text(name: str, value) -> str:
+    """Return ``value`` if it is a non-empty string (a name, a topic)."""
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"{name}: must be a non-empty string, got {_show(value)}")
+    return value
+
+
 def check_generator(name: str, rng) -> np.random.Generator:
     """Return ``rng`` if it is a ``numpy.random.Generator``."""
     if not isinstance(rng, np.random.Generator):

@@ -35,6 +35,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ergoloc.validation import check_choice
 from ergoloc.world.hardware.ros import POSE_TYPES, RosRobot
 from ergoloc.world.hardware.sphero import SPHERO_SPEED_UNITS, SpheroRobot
 
@@ -309,17 +310,15 @@ def dry_run_robot(backend: str, environment, lower, upper, x0, **kwargs):
     SpheroRobot or RosRobot
         With ``floor`` (the :class:`FakeFloor`) as an attribute.
     """
+    check_choice("backend", backend, ("sphero", "ros"))
     clock = SimulatedClock()
     floor = FakeFloor(clock, environment, lower, upper, x0)
     if backend == "sphero":
         api = FakeSpheroAPI(floor)
         robot = SpheroRobot(x0, api=api, clock=clock, collision_event="on_collision", **kwargs)
-    elif backend == "ros":
+    else:
         api = FakeRos(floor)
         robot = RosRobot(ros=api, topic_cls=FakeTopic, clock=clock, **kwargs)
-    else:
-        raise ValueError(f"backend: a dry run needs a hardware backend ('sphero' or 'ros'), got "
-                         f"{backend!r}")
     api.attach(robot.transport)
     floor.radius = robot.description.contact_margin
     robot.floor = floor

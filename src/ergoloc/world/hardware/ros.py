@@ -36,7 +36,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ergoloc.validation import check_array, check_choice, check_positive
+from ergoloc.validation import check_array, check_choice, check_positive, check_text
 from ergoloc.world.hardware.realtime import RealtimeRobot
 from ergoloc.world.hardware.safety import SafetyConfig, as_safety_config
 
@@ -152,8 +152,7 @@ class RosTransport:
             ("pose_topic", pose_topic),
             ("collision_topic", collision_topic),
         ):
-            if not isinstance(value, str) or not value:
-                raise ValueError(f"{field}: must be a non-empty topic name, got {value!r}")
+            check_text(field, value)
         self.origin = check_array("origin", origin, (2,))
         self.host, self.port = host, int(port)
         self.cmd_topic, self.pose_topic, self.collision_topic = (

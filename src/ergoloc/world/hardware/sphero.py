@@ -43,7 +43,13 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from ergoloc.validation import check_array, check_interval, check_number, check_positive
+from ergoloc.validation import (
+    check_array,
+    check_bounded,
+    check_interval,
+    check_number,
+    check_positive,
+)
 from ergoloc.world.hardware.realtime import RealtimeRobot
 from ergoloc.world.hardware.safety import SafetyConfig
 from ergoloc.world.physics.drive import heading_speed
@@ -164,8 +170,7 @@ class SpheroTransport:
 
     def speed_units(self, speed: float) -> int:
         """Sphero speed (0-255) of a speed in m/s (at most ``top_speed``)."""
-        if speed > self.top_speed * (1 + 1e-9):
-            raise ValueError(f"speed: must be <= top_speed={self.top_speed} m/s, got {speed}")
+        speed = float(check_bounded("speed", speed, self.top_speed, "top_speed"))
         return int(round(SPHERO_SPEED_UNITS * speed / self.top_speed))
 
     def send_velocity(self, v) -> None:
