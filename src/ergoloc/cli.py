@@ -477,6 +477,9 @@ ExploreDurationOption = Annotated[float | None, typer.Option(
     help="Stage 1 seconds (default 60; mujoco 120).")]
 LocalizeDurationOption = Annotated[float | None, typer.Option(
     help="Stage 2 seconds (default 60; mujoco 130).")]
+MoveAtOption = Annotated[list[float] | None, typer.Option(
+    "--move-at", help="Stage 2 time (s) at which the world moves to a pose drawn from the "
+                      "prior; repeat for several moves.")]
 FalsePositiveOption = Annotated[float | None, typer.Option(
     help="Fixed false-positive rate (default: drawn per layout).")]
 FalseNegativeOption = Annotated[float | None, typer.Option(
@@ -505,6 +508,7 @@ def generate_command(
     localize_duration: LocalizeDurationOption = None,
     false_positive: FalsePositiveOption = None,
     false_negative: FalseNegativeOption = None,
+    move_times: MoveAtOption = None,
 ) -> None:
     """Write one random, complete scenario (a generated layout) that a user can edit."""
     values = locals()
@@ -532,6 +536,7 @@ def benchmark_command(
     localize_duration: LocalizeDurationOption = None,
     false_positive: FalsePositiveOption = None,
     false_negative: FalseNegativeOption = None,
+    move_times: MoveAtOption = None,
     jobs: Annotated[int, typer.Option(help="Local worker processes (joblib).")] = 1,
     dask_scheduler: Annotated[str | None, typer.Option(
         help="Run the trials on a Dask cluster at this address.")] = None,

@@ -118,6 +118,23 @@ def check_integer(name: str, value, minimum: int = 0) -> int:
     return int(value)
 
 
+def check_event_times(name: str, times, end: float | None = None, key: str = "") -> np.ndarray:
+    """Return times of events (s) if each is finite, > 0, below ``end`` and after the last.
+
+    The message names the entry: ``"<name>[i]<key>: ..."`` (e.g. ``moves[1].at``).
+    """
+    out = np.empty(len(times))
+    for i, value in enumerate(times):
+        field = f"{name}[{i}]{key}"
+        out[i] = x = check_positive(field, value)
+        if end is not None and x >= end:
+            raise ValueError(f"{field}: must be < {end:g}, got {_show(value)}")
+        if i and x <= out[i - 1]:
+            raise ValueError(f"{field}: must be > {name}[{i - 1}]{key} = {out[i - 1]:g} "
+                             f"(strictly increasing), got {_show(value)}")
+    return out
+
+
 def check_choice(name: str, value, choices):
     """Return ``value`` if it is one of ``choices``."""
     if value not in choices:

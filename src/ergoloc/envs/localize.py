@@ -33,7 +33,8 @@ the stage's duration, like ``ergoloc localize``.
 
 Truncated: ``localize.duration`` is up.  ``info`` adds
 ``translation_error`` and ``rotation_error`` (the estimate against the true
-``localize.theta``, which only the simulator knows) and ``ess``.
+``localize.theta``, which only the simulator knows; in a world that moves,
+the pose of the current time) and ``ess``.
 
 Recommended import::
 
@@ -147,6 +148,7 @@ class LocalizeEnv(StageEnv):
                 "covariance": np.array(self._stepper.covariance, dtype=np.float64).reshape(9)}
 
     def _stage_info(self) -> dict:
-        trans, rot = pose_errors(self._stepper.estimate, self.scenario.localize.theta)
+        truth = self.scenario.localize.theta_at(self._stepper.obs.t)
+        trans, rot = pose_errors(self._stepper.estimate, truth)
         return {"translation_error": float(trans), "rotation_error": float(rot),
                 "ess": float(self._stepper.pf.ess)}

@@ -58,7 +58,7 @@ FAILURES = ("none", "search", "model", "error")
 COLUMNS = ("layout", "controller", "seed", "tx", "ty", "phi", "tx_est", "ty_est", "phi_est",
            "translation_error", "rotation_error", "success", "failure", "auc", "brier",
            "objects_found", "objects_total", "contacts", "time_to_converge_s",
-           "history_ll_true", "history_ll_estimate", "history_ll_best", "mode_success",
+           "time_to_recover_s", "change_points", "history_ll_true", "history_ll_estimate", "history_ll_best", "mode_success",
            "explore_longest_stall_s", "localize_longest_stall_s", "escapes",
            "explore_wall_time_s", "wall_time_s", "error")
 #: Localization figures are drawn for this many of the worst runs.
@@ -102,7 +102,7 @@ def _nan(value) -> float:
 def _rows_of(trial: dict, scenario: Scenario, controllers) -> list[dict]:
     """One ``trials.csv`` row per controller of a layout's trial."""
     runs = {(r["stage"], r["controller"]): r for r in trial["rows"]}
-    theta = scenario.localize.theta
+    theta = scenario.localize.final_theta
     rows = []
     for name in controllers:
         e = runs.get(("explore", name), {})
@@ -125,6 +125,8 @@ def _rows_of(trial: dict, scenario: Scenario, controllers) -> list[dict]:
             "objects_total": _nan(e.get("objects_total")),
             "contacts": _nan(lo.get("contacts", e.get("contacts"))),
             "time_to_converge_s": _nan(lo.get("time_to_converge_s")),
+            "time_to_recover_s": _nan(lo.get("time_to_recover_s")),
+            "change_points": _nan(len(lo["change_points"]) if "change_points" in lo else None),
             "history_ll_true": _nan(lo.get("history_ll_true")),
             "history_ll_estimate": _nan(lo.get("history_ll_estimate")),
             "history_ll_best": _nan(lo.get("history_ll_best")),
@@ -213,8 +215,16 @@ def _controller_summary(rows: list[dict], stage: str) -> dict:
         "rotation_error_median": _median(r["rotation_error"] for r in rows),
         "time_to_converge_median_s": _median(converged), "converged": len(converged),
         "mode_successes": int(sum(r["mode_success"] == 1.0 for r in rows)),
+        **_recovery_summary(rows),
     })
     return out
+
+
+def _recovery_summary(rows: list[dict]) -> dict:
+    """After a moved world: runs that recovered, the median and longest time to recover."""
+    recover = [r["time_to_recover_s"] for r in rows if not math.isnan(r["time_to_recover_s"])]
+    return {"recovered": len(recover), "time_to_recover_median_s": _median(recover),
+            "time_to_recover_max_s": max(recover) if recover else None}
 
 
 def summarize(rows: list[dict], controllers, stage: str, *, first_seed: int,
@@ -296,6 +306,10 @@ def summary_markdown(summary: dict) -> str:
     lines += [f"- {c}: {s['mode_successes']}/{s['trials']} succeed with the mean of the "
               "heaviest mode as estimate instead of the weighted mean"
               for c, s in per.items() if "mode_successes" in s]
+    lines += [f"- {c}: {s['recovered']}/{s['trials']} recovered after the world's last move "
+              f"(median {_fmt(s['time_to_recover_median_s'], '.1f')} s, longest "
+              f"{_fmt(s['time_to_recover_max_s'], '.1f')} s)"
+              for c, s in per.items() if "recovered" in s and summary["generator"]["move_times"]]
     lines += [f"- {c}: longest stall {_fmt(s['longest_stall_max_s'], '.1f')} s, "
               f"{s['runs_stalled_over_5s']} runs stalled over 5 s, {s['escapes_total']} escapes"
               for c, s in per.items() if s["longest_stall_max_s"] is not None]
@@ -359,13 +373,18 @@ def _estimate_outlines(scenario, row: dict) -> list:
     return [apply(theta, o, scenario.domain.centre) for o in scenario.environment().outlines()]
 
 
+def _final_outlines(scenario) -> list:
+    """The true objects at the end of stage 2 (after the world's last move)."""
+    return scenario.moved_environment(scenario.localize.final_theta).outlines()
+
+
 def _gallery(result: dict, path: Path) -> None:
     first = result["summary"]["controllers"][0]
     panels = []
     for row in (r for r in result["rows"] if r["controller"] == first):
         scenario = result["scenarios"][row["layout"]]
         panels.append({"label": row["layout"],
-                       "true_outlines": scenario.moved_environment().outlines(),
+                       "true_outlines": _final_outlines(scenario),
                        "estimate_outlines": _estimate_outlines(scenario, row),
                        "success": row["success"] == 1.0})
     s = result["summary"]
@@ -401,8 +420,10 @@ def _worst_figures(result: dict, folder: Path) -> None:
             folder / f"{stem}-localization.png",
             [{"t": float(series["t"][-1]), "eid": panel["eid"], "belief_outlines": belief}],
             scenario.localize.search_lower, scenario.localize.search_upper,
-            scenario.moved_environment().outlines(), panel["trajectory"], series["t"],
+            _final_outlines(scenario), panel["trajectory"], series["t"],
             title=f"{stem}: {row['failure']} failure" if row["failure"] != "none" else stem)
         plot_error_vs_time(folder / f"{stem}-errors.png", series["t"],
                            series["translation_error"], series["rotation_error"],
-                           thresholds=SUCCESS_TOLERANCE, title=f"{stem}: pose error")
+                           thresholds=SUCCESS_TOLERANCE,
+                           moves=[m.at for m in scenario.localize.moves],
+                           change_points=series["change_points"], title=f"{stem}: pose error")

@@ -274,7 +274,7 @@ def _compare_figures(trials: list[dict], scenario, tmp: Path) -> None:
     if panels is not None and panels["explore"] and panels["localize"] and scenario.dim == 2:
         names = [c for c in panels["explore"] if c in panels["localize"]]
         outlines = scenario.environment().outlines()
-        true_outlines = scenario.moved_environment().outlines()
+        true_outlines = scenario.moved_environment(loc.final_theta).outlines()
         centre = scenario.domain.centre
         model_panels = {c: {**panels["explore"][c], "outlines": outlines} for c in names}
         loc_panels = {}

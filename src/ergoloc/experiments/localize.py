@@ -9,8 +9,11 @@ target (its phi_k by quadrature on a grid over W).  EER instead scores
 candidate points by the mutual information between the reading and theta.
 
 The result holds the estimate over time, the pose errors against the true
-``localize.theta`` (known only to the simulated world), the time to converge
-(first time after which the error stays within 0.05 and 0.1 rad), filter
+``localize.theta`` (known only to the simulated world; in a world that moves,
+``[[localize.moves]]``, the pose after the last move), the time to converge
+(first time after which the error stays within 0.05 and 0.1 rad) and, after
+a move, the time to recover (from the last move until the error stays within
+them), the change points the filter declared, filter
 diagnostics that tell a search failure (true pose far more likely than the
 estimate) from a model error, and snapshots for the paper's Fig. 5.
 
@@ -34,6 +37,7 @@ from ergoloc.experiments.robots import physics_record, run_conditions, write_phy
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.localization import ParticleFilter
+from ergoloc.localization.history import MeasurementHistory
 from ergoloc.models import GridModel
 from ergoloc.viz import animate_localization, plot_error_vs_time, plot_localization_snapshots
 from ergoloc.world.transform import apply
@@ -54,6 +58,7 @@ class LocalizeResult:
     controller : str
     seed : int
     theta_true : ndarray, shape (3,)
+        The true pose at the end of the run (after the last move).
     t : ndarray, shape (S,)
         Times of the control steps, s.
     estimates : ndarray, shape (S, 3)
@@ -91,8 +96,14 @@ class LocalizeResult:
 
     @property
     def errors(self) -> tuple[np.ndarray, np.ndarray]:
-        """Translation and rotation error after each step, shapes (S,), (S,)."""
+        """Translation and rotation error after each step against :attr:`theta_true`,
+        shapes (S,), (S,)."""
         return pose_errors(self.estimates, self.theta_true)
+
+    @property
+    def move_times(self) -> list[float]:
+        """Times (s) at which the world moved (``[[localize.moves]]``)."""
+        return [m.at for m in self.scenario.localize.moves]
 
 
 def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
@@ -124,7 +135,7 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
 
     result = LocalizeResult(
         scenario=scenario, controller=controller, seed=int(seed),
-        theta_true=np.asarray(scenario.localize.theta, dtype=float),
+        theta_true=np.asarray(scenario.localize.final_theta, dtype=float),
         t=np.asarray(stepper.times), estimates=np.asarray(stepper.estimates).reshape(-1, 3),
         ess=np.asarray(stepper.ess), positions=np.asarray(stepper.positions).reshape(-1, 2),
         sample_t=stepper.sample_t, sample_positions=stepper.sample_positions,
@@ -133,6 +144,47 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
     result.metrics = {**_localize_metrics(result, stepper.pf, stepper.n_particles, wall,
                                           stepper.duration), **motion}
     return result
+
+
+def history_ll_true(result: LocalizeResult, pf: ParticleFilter) -> float:
+    """The filter's history log-likelihood under the true pose of each reading's time.
+
+    The history is that of the filter's current segment (the readings since
+    its last change point).  When they all come from one pose it is the
+    filter's own sum at that pose; otherwise the segment's readings are
+    decorrelated again as the filter did and each is scored at its pose.
+    """
+    start = pf.segment_start
+    loc = result.scenario.localize
+    truth = loc.theta_at(result.sample_t[start:])
+    if truth.size == 0 or np.all(truth == truth[0]):
+        pose = truth[0] if truth.size else result.theta_true
+        return float(pf.history_log_likelihood(pose[None])[0])
+    history = MeasurementHistory(pf.history.cell_size, pf.history.decorrelation)
+    snapped, counted = history.add_counted(result.sample_positions[start:],
+                                           result.readings[start:] == 1)
+    total = 0.0
+    for theta in np.unique(truth[counted], axis=0):
+        at = counted & np.all(truth == theta, axis=1)
+        total += float(pf.likelihood.log_likelihood(theta[None], snapped[at],
+                                                    result.readings[start:][at])[0])
+    return total
+
+
+def _move_metrics(result: LocalizeResult, pf: ParticleFilter, trans: np.ndarray,
+                  rot: np.ndarray) -> dict:
+    """``moves``, ``time_to_recover_s`` (None without a move or never) and the times of the
+    filter's ``change_points``."""
+    moves = result.scenario.localize.moves
+    recover = None
+    if moves:
+        after = result.t >= moves[-1].at - 1e-9
+        converged = time_to_converge(result.t[after], trans[after], rot[after],
+                                     *SUCCESS_TOLERANCE)
+        recover = None if converged is None else converged - moves[-1].at
+    return {"moves": [{"at": m.at, "theta": list(m.theta)} for m in moves],
+            "time_to_recover_s": recover,
+            "change_points": [float(result.sample_t[k]) for k in pf.change_points]}
 
 
 def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: int,
@@ -151,7 +203,7 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
     final_t, final_r = (float(trans[-1]), float(rot[-1])) if trans.size else (None, None)
     success = (final_t is not None and final_t <= SUCCESS_TOLERANCE[0]
                and final_r <= SUCCESS_TOLERANCE[1])
-    ll_true = float(pf.history_log_likelihood(result.theta_true[None])[0])
+    ll_true = history_ll_true(result, pf)
     optimum = pf.global_optimum()
     return {
         "scenario": result.scenario.name,
@@ -167,6 +219,7 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
         "rotation_error": final_r,
         "success": bool(success),
         "time_to_converge_s": time_to_converge(result.t, trans, rot, *SUCCESS_TOLERANCE),
+        **_move_metrics(result, pf, trans, rot),
         "errors_at": checkpoints,
         "contacts": int(result.readings.sum()),
         "samples": int(result.readings.size),
@@ -196,9 +249,16 @@ def _belief_outlines(result: LocalizeResult, particles: np.ndarray) -> list:
 
 
 def _figure_frames(result: LocalizeResult, frames: list) -> list:
-    return [{"t": f["t"], "eid": f["eid"], "belief_outlines": _belief_outlines(result,
-                                                                              f["particles"])}
-            for f in frames]
+    """Figure snapshots of frames; in a world that moved, each with the truth of its time."""
+    sc = result.scenario
+    out = []
+    for f in frames:
+        frame = {"t": f["t"], "eid": f["eid"],
+                 "belief_outlines": _belief_outlines(result, f["particles"])}
+        if sc.localize.moves:
+            frame["true_outlines"] = sc.moved_environment(sc.localize.theta_at(f["t"])).outlines()
+        out.append(frame)
+    return out
 
 
 def write_localize(result: LocalizeResult, out, *, figures: bool = True,
@@ -229,7 +289,7 @@ def write_localize(result: LocalizeResult, out, *, figures: bool = True,
 def _localize_figures(result: LocalizeResult, tmp: Path) -> None:
     sc = result.scenario
     loc = sc.localize
-    true_outlines = sc.moved_environment().outlines()
+    true_outlines = sc.moved_environment(result.theta_true).outlines()
     trans, rot = result.errors
     picks = np.unique(np.linspace(0, len(result.frames) - 1, N_SNAPSHOTS).round().astype(int))
     snapshots = _figure_frames(result, [result.frames[i] for i in picks])
@@ -237,6 +297,8 @@ def _localize_figures(result: LocalizeResult, tmp: Path) -> None:
                                 loc.search_upper, true_outlines, result.positions, result.t,
                                 title=f"{sc.name}: {result.controller} localization")
     plot_error_vs_time(tmp / "errors.png", result.t, trans, rot, thresholds=SUCCESS_TOLERANCE,
+                       moves=result.move_times,
+                       change_points=result.metrics.get("change_points", []),
                        title=f"{sc.name}: pose error ({result.controller})")
     animate_localization(tmp / "localize.gif", _figure_frames(result, result.frames),
                          loc.search_lower, loc.search_upper, true_outlines, result.positions,

@@ -66,6 +66,7 @@ from ergoloc.validation import (
     check_array,
     check_box,
     check_choice,
+    check_event_times,
     check_integer,
     check_positive,
     check_positive_array,
@@ -103,6 +104,9 @@ COLLISION_DEFAULTS = {
 overlap sensing: the travel gate (domain units), the model grid (cells per axis, 2-D) and
 the learner options merged under the file's own.  The reasons and the measurements are in
 docs/design-notes.md."""
+
+MOVABLE_BACKENDS = ("kinematic",)
+"""Backends whose world ``[[localize.moves]]`` can move (a real world is moved by hand)."""
 
 DEFAULT_LOCALIZE_UNIFORM_WEIGHT = 0.5
 """Default stage-2 exploration floor ``[localize] uniform_weight`` (see docs/design-notes.md)."""
@@ -488,6 +492,32 @@ def _filter_table_schema(schema: dict) -> None:
     schema.update(properties=fields, additionalProperties=False)
 
 
+class MoveSpec(_Table):
+    """A ``[[localize.moves]]`` entry: the world moves to a new pose during stage 2."""
+
+    at: float
+    """Seconds since the start of stage 2, in (0, duration), later than the previous move."""
+    theta: list[float]
+    """The new transform [t_x, t_y, phi], like ``localize.theta``: inside the prior box, and
+    it keeps every object in W."""
+
+    @model_validator(mode="after")
+    def _pose(self):
+        _check_length("theta", self.theta, 3)
+        return self
+
+
+def _check_pose_in_prior(name: str, theta, lower, upper) -> None:
+    """``theta`` inside the prior box, the angle modulo 2 pi."""
+    tx, ty, phi = theta
+    # The angle is periodic: some phi + 2 pi k must fall in [lo_phi, hi_phi].
+    phi_k = phi + 2.0 * math.pi * math.ceil((lower[2] - phi) / (2.0 * math.pi) - 1e-12)
+    if not (lower[0] <= tx <= upper[0] and lower[1] <= ty <= upper[1]
+            and phi_k <= upper[2] + 1e-12):
+        raise ValueError(f"{name}: must lie inside the prior box {lower} - {upper} (the angle "
+                         f"modulo 2 pi), got {theta}")
+
+
 class LocalizeConfig(_Table):
     """``[localize]``: stage 2 (localization of the moved environment), planar only."""
 
@@ -518,6 +548,10 @@ class LocalizeConfig(_Table):
     uniform_weight: float = Field(default=DEFAULT_LOCALIZE_UNIFORM_WEIGHT, ge=0, le=1)
     """Stage 2 exploration floor: weight of the uniform density mixed with the normalized
     information density, in [0, 1]; 0 is the paper's pure EID target."""
+    moves: list[MoveSpec] = Field(default_factory=list)
+    """The world moves during the run (``[[localize.moves]]``, simulated backends only): at
+    each entry's ``at`` the objects jump to its ``theta``; the errors are then measured
+    against the newest pose.  Default none: the world stays at ``theta``."""
     filter: dict[str, Any] = Field(default_factory=dict, json_schema_extra=_filter_table_schema)
     """Particle filter settings: the fields of ``FilterSettings`` (unknown keys are refused
     when the file is loaded)."""
@@ -531,6 +565,22 @@ class LocalizeConfig(_Table):
             raise ValueError(str(err)) from None
         return value
 
+    def poses(self) -> list[tuple[float, list[float]]]:
+        """The true pose over time: ``(0, theta)``, then ``(at, theta)`` of every move."""
+        return [(0.0, self.theta), *((m.at, m.theta) for m in self.moves)]
+
+    @property
+    def final_theta(self) -> list[float]:
+        """The true pose at the end of the run: after the last move, else ``theta``."""
+        return self.poses()[-1][1]
+
+    def theta_at(self, t) -> np.ndarray:
+        """The true pose at times ``t`` (s), shape ``t.shape + (3,)``; a move counts from
+        its ``at`` on."""
+        starts = np.array([at for at, _ in self.poses()])
+        thetas = np.array([theta for _, theta in self.poses()], dtype=float)
+        return thetas[np.searchsorted(starts, np.asarray(t, dtype=float), side="right") - 1]
+
     def filter_settings(self) -> FilterSettings:
         """The particle filter's settings of ``[localize.filter]`` (defaults elsewhere)."""
         return FilterSettings.from_mapping(self.filter)
@@ -541,13 +591,11 @@ class LocalizeConfig(_Table):
         _check_box("search_lower", "search_upper", self.search_lower, self.search_upper, 2)
         _check_box("prior_lower", "prior_upper", self.prior_lower, self.prior_upper, 3)
         _check_length("x0", self.x0, 2)
-        lo, hi = self.prior_lower, self.prior_upper
-        tx, ty, phi = self.theta
-        # The angle is periodic: some phi + 2 pi k must fall in [lo_phi, hi_phi].
-        phi_k = phi + 2.0 * math.pi * math.ceil((lo[2] - phi) / (2.0 * math.pi) - 1e-12)
-        if not (lo[0] <= tx <= hi[0] and lo[1] <= ty <= hi[1] and phi_k <= hi[2] + 1e-12):
-            raise ValueError(f"theta: must lie inside the prior box {lo} - {hi} (the angle "
-                             f"modulo 2 pi), got {self.theta}")
+        _check_pose_in_prior("theta", self.theta, self.prior_lower, self.prior_upper)
+        check_event_times("moves", [m.at for m in self.moves], self.duration, ".at")
+        for i, move in enumerate(self.moves):
+            _check_pose_in_prior(f"moves[{i}].theta", move.theta, self.prior_lower,
+                                 self.prior_upper)
         if not _inside(self.x0, self.search_lower, self.search_upper):
             raise ValueError(f"x0: must lie in the search space {self.search_lower} - "
                              f"{self.search_upper}, got {self.x0}")
@@ -670,15 +718,23 @@ class Scenario(_Table):
         if self.domain.dim != 2:
             raise ValueError(f"localize: needs a 2-D domain (SE(2) motions), the domain is "
                              f"{self.domain.dim}-D")
-        moved = env.transformed(loc.theta, self.domain.centre)
-        for i, s in enumerate(moved):
-            lo, hi = s.bounds()
-            if not _box_inside(lo, hi, loc.search_lower, loc.search_upper):
-                raise ValueError(f"localize.theta: moves objects[{i}] out of the search space "
-                                 f"{loc.search_lower} - {loc.search_upper} (moved bounding box "
-                                 f"{_fmt(lo)} - {_fmt(hi)})")
-        _check_start("localize.x0", loc.x0, loc.search_lower, loc.search_upper, moved,
-                     "the search space")
+        for name, theta in (("localize.theta", loc.theta),
+                            *((f"localize.moves[{i}].theta", m.theta)
+                              for i, m in enumerate(loc.moves))):
+            moved = env.transformed(theta, self.domain.centre)
+            for i, s in enumerate(moved):
+                lo, hi = s.bounds()
+                if not _box_inside(lo, hi, loc.search_lower, loc.search_upper):
+                    raise ValueError(f"{name}: moves objects[{i}] out of the search space "
+                                     f"{loc.search_lower} - {loc.search_upper} (moved bounding "
+                                     f"box {_fmt(lo)} - {_fmt(hi)})")
+        _check_start("localize.x0", loc.x0, loc.search_lower, loc.search_upper,
+                     env.transformed(loc.theta, self.domain.centre), "the search space")
+        backend = self.robot.backend
+        if loc.moves and backend not in MOVABLE_BACKENDS:
+            raise ValueError(f"localize.moves: the world can be moved only in simulation "
+                             f"(robot.backend = {' or '.join(map(repr, MOVABLE_BACKENDS))}), "
+                             f"got robot.backend = {backend!r}")
 
     # --- access -------------------------------------------------------------------------------
     @property
@@ -703,10 +759,12 @@ class Scenario(_Table):
         """The contact sensor of ``[sensor]``."""
         return self.sensor.build()
 
-    def moved_environment(self) -> MovedEnvironment:
-        """The environment moved by the true ``localize.theta`` (queried in W)."""
+    def moved_environment(self, theta=None) -> MovedEnvironment:
+        """The environment moved by ``theta`` (default the true ``localize.theta``; queried
+        in W)."""
         loc = self.require_localize()
-        return MovedEnvironment(self.environment(), loc.theta, self.domain.centre)
+        return MovedEnvironment(self.environment(), loc.theta if theta is None else theta,
+                                self.domain.centre)
 
     def dynamics(self) -> ControlAffine:
         """The robot model of ``[robot]`` in the domain's dimension."""
@@ -726,8 +784,10 @@ class Scenario(_Table):
             Sensor-noise generator.
         """
         environment, lower, upper, x0 = self.stage_world(stage)
+        moves = ([(m.at, self.moved_environment(m.theta)) for m in self.localize.moves]
+                 if stage == "localize" else [])
         return KinematicRobot(self.dynamics(), environment, self.contact_sensor(), lower, upper,
-                              x0, rng=rng)
+                              x0, rng=rng, moves=moves)
 
     def stage_world(self, stage: str) -> tuple[Environment | MovedEnvironment, list[float],
                                                list[float], list[float]]:
@@ -773,7 +833,8 @@ class Scenario(_Table):
         Raises
         ------
         ValueError
-            Naming the field of a bad value (``duration``, ``particles``,
+            Naming the field of a bad value (``duration``, also when it
+            ends before the last of ``localize.moves``, ``particles``,
             ``learner``); a :class:`ScenarioError` for a localization
             setting of a scenario without ``[localize]``.
         """
@@ -785,6 +846,10 @@ class Scenario(_Table):
             explore["learner_options"] = self.learner_defaults(explore["learner"])
         if localize_duration is not None:
             localize["duration"] = check_positive("duration", localize_duration)
+            moves = self.require_localize().moves
+            if moves and localize["duration"] <= moves[-1].at:
+                raise ValueError(f"duration: must be > {moves[-1].at:g} s, the time of the "
+                                 f"last of localize.moves, got {localize_duration}")
         if particles is not None:
             localize["particles"] = check_integer("particles", particles, 2)
         update = {}

@@ -50,8 +50,9 @@ def sweep_generator(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([int(seed), 3]))
 
 
-#: Streams of a generated layout: what it holds, its geometry, and the rest (noise, starts, theta).
-LAYOUT_STREAMS = ("plan", "geometry", "rest")
+#: Streams of a generated layout: what it holds, its geometry, the rest (noise, starts, theta)
+#: and the poses of its moves (append only: order fixes the streams).
+LAYOUT_STREAMS = ("plan", "geometry", "rest", "moves")
 
 
 def layout_streams(seed: int) -> dict[str, np.random.Generator]:

@@ -71,7 +71,8 @@ def run_trial(scenario: Scenario | str, seed: int, stage: str, controllers: tupl
         ``rows``: one metrics dict per (stage, controller) run (with
         ``error`` for a failed run); ``series``: per controller the
         localization error time series ``t``, ``translation_error``,
-        ``rotation_error``; ``panels`` (when asked): per stage and controller
+        ``rotation_error`` (against the final pose) and the filter's
+        ``change_points`` (s); ``panels`` (when asked): per stage and controller
         the figure arrays.
     """
     check_choice("stage", stage, STAGES)
@@ -108,7 +109,8 @@ def run_trial(scenario: Scenario | str, seed: int, stage: str, controllers: tupl
                 continue
             rows.append(result.metrics)
             trans, rot = result.errors
-            series[name] = {"t": result.t, "translation_error": trans, "rotation_error": rot}
+            series[name] = {"t": result.t, "translation_error": trans, "rotation_error": rot,
+                            "change_points": result.metrics["change_points"]}
             if panels:
                 figure["localize"][name] = _localization_panel(result)
     out = {"seed": int(seed), "rows": rows, "series": series}

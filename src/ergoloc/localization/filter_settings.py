@@ -81,6 +81,16 @@ class FilterSettings:
         ``ParticleFilter.mode_estimate``, the mean of the heaviest mode
         (:func:`~ergoloc.localization.estimate.mode_estimate`); default (0.05, 0.1),
         the global search's mode separation.
+    change_rate : float
+        Prior probability per reading that the environment moves, in [0, 1);
+        a change point is declared when the windowed likelihood-ratio test
+        gains more than ``-ln change_rate`` nats
+        (:mod:`~ergoloc.localization.change_point`, needs the global search);
+        0 never tests; default 1e-8.
+    change_window : int
+        Latest readings of the test window (>= 1); default 400.
+    change_period : int
+        Readings between tests (>= 1); default 100.
     """
 
     resample_threshold: float = 0.5
@@ -100,15 +110,20 @@ class FilterSettings:
     global_std: tuple[float, float] = (0.01, math.radians(1.0))
     global_prior_share: float = 0.1
     estimate_window: tuple[float, float] = (0.05, 0.1)
+    change_rate: float = 1e-8
+    change_window: int = 400
+    change_period: int = 100
 
     def __post_init__(self):
         check_interval("resample_threshold", self.resample_threshold, 0.0, 1.0, closed="right")
         check_interval("proposal_fraction", self.proposal_fraction, 0.0, 1.0, closed="both")
         check_interval("support_level", self.support_level, 0.0, 1.0, closed="right")
         check_interval("global_prior_share", self.global_prior_share, 0.0, 0.999, closed="both")
+        check_interval("change_rate", self.change_rate, 0.0, 1.0)
         for name in ("mh_steps", "global_sweeps"):
             check_integer(name, getattr(self, name), 0)
-        for name in ("mh_budget", "global_first", "global_period"):
+        for name in ("mh_budget", "global_first", "global_period", "change_window",
+                     "change_period"):
             check_integer(name, getattr(self, name), 1)
         for name in ("jitter_scale", "global_margin"):
             check_positive(name, getattr(self, name))

@@ -353,6 +353,20 @@ class GlobalMove(Move):
                                     self.std, context.prior, self.prior_share)
         return True
 
+    @property
+    def mixture(self) -> ModeMixture | None:
+        """The proposal around the last search's modes (None before the first search)."""
+        return self._mixture
+
+    def restart(self, state, context, n_contacts: int) -> None:
+        """Start over on a new history (a change point): search it now, and schedule the
+        next searches as from the start for its ``n_contacts`` contacts."""
+        self._next = self.first
+        while self._next <= n_contacts:
+            self._next *= 2
+        self._last_moves = 0
+        self.calibrate(state, context, None)
+
     def propose(self, state, rng):
         proposal, log_q_new = self._mixture.sample(state.size, rng)
         log_q_old = self._mixture.log_density(state.particles)

@@ -20,7 +20,18 @@ that leaves ``pi_n`` invariant, weights untouched), the settings are
    of ``mh_steps`` as fit in ``mh_budget``);
 4. **global moves** on their own schedule (:class:`~ergoloc.localization.moves.GlobalMove`):
    the certified global search of the whole history and independence
-   sweeps around its modes.
+   sweeps around its modes;
+5. **change points** (:mod:`~ergoloc.localization.change_point`): a
+   windowed likelihood-ratio test of whether the environment has moved.
+   When it declares a change at reading ``k``, the history restarts with
+   the readings since ``k`` (the target becomes
+   ``pi(theta) ∝ p_0(theta) exp(L_k..n(theta))``, the posterior given the
+   readings since the change point), the global search runs on them, and
+   the particles are drawn again by importance sampling from an even
+   mixture of the search's modes (with the prior share) and the recovery
+   proposal (prior and contact set), then resampled and moved.  Until a
+   change is declared, nothing of this touches the particles or the random
+   stream.
 
 Recommended import::
 
@@ -31,6 +42,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.localization.change_point import ChangePoint, make_detector
 from ergoloc.localization.estimate import mode_estimate
 from ergoloc.localization.filter_settings import FilterSettings
 from ergoloc.localization.history import MeasurementHistory
@@ -80,6 +92,9 @@ class ParticleFilter:
         self._context = MoveContext(self.prior, MeasurementHistory.for_model(
             model, cfg.history_cell, cfg.decorrelation))
         self.moves = make_moves(likelihood, self.prior, cfg, floor)
+        self.detector = make_detector(self.moves, cfg, self.history)
+        #: Readings (indices over the whole run) at which a change point was declared.
+        self.change_points: list[int] = []
         zeros = np.zeros(self.n_particles)
         self.state = ParticleState(self.prior.sample(self.n_particles, rng), zeros,
                                    zeros.copy(), zeros.copy())
@@ -109,8 +124,13 @@ class ParticleFilter:
 
     @property
     def history(self) -> MeasurementHistory:
-        """The compact reading history."""
+        """The compact reading history of the current segment (since the last change point)."""
         return self._context.history
+
+    @property
+    def segment_start(self) -> int:
+        """Index of the first reading of the current segment (0 before any change point)."""
+        return self.change_points[-1] if self.change_points else 0
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray]:
         """Weighted mean pose (circular mean angle) and covariance, shapes (3,), (3, 3)."""
@@ -152,8 +172,9 @@ class ParticleFilter:
             ``ess``, ``moves`` (per kernel ``proposed``, ``accepted``,
             ``acceptance``; also flat: ``mh_*``, ``contact_*``, ``recovery_*``,
             ``global_acceptance``, ``rw_scale``), ``n_invalid`` (non-finite
-            ``L_n``), ``history_ll_estimate`` (mean pose), ``history_ll_best``
-            and ``best_particle``.
+            ``L_n``), ``history_ll_estimate`` (mean pose), ``history_ll_best``,
+            ``best_particle``, ``change_points`` (reading indices),
+            ``change_tests`` and ``change_gap`` (of the latest test, nats).
         """
         theta, _ = self.estimate()
         stats = {name: move.statistics() for name, move in self.moves.items()}
@@ -172,7 +193,10 @@ class ParticleFilter:
             n_invalid=int(np.sum(~np.isfinite(self.state.log_likelihood))),
             history_ll_estimate=float(self.history_log_likelihood(theta[None])[0]),
             history_ll_best=float(np.max(self.state.log_likelihood)),
-            best_particle=self.best_particle().tolist())
+            best_particle=self.best_particle().tolist(),
+            change_points=list(self.change_points),
+            change_tests=0 if self.detector is None else self.detector.tests,
+            change_gap=float("nan") if self.detector is None else self.detector.last_gap)
 
     # ----------------------------------------------------------------- update
     def update(self, points, readings) -> None:
@@ -205,6 +229,7 @@ class ParticleFilter:
             if resampled:
                 self._random_walk()
         self._global()
+        self._detect(pts, y, contradicted)
 
     # -------------------------------------------------------------- internals
     def _weight(self, points: np.ndarray, y: np.ndarray) -> bool:
@@ -273,21 +298,63 @@ class ParticleFilter:
         for _ in range(self.settings.global_sweeps):
             self._move(move)
 
+    def _importance(self, theta: np.ndarray, log_m: np.ndarray) -> None:
+        """Replace the particles by candidates drawn from a density ``exp(log_m)``, weighted
+        by ``pi / m``."""
+        st = self.state
+        st.particles = theta
+        st.ll_contact = self._target(theta, True)
+        st.ll_free = self._target(theta, False)
+        with np.errstate(invalid="ignore"):
+            log_iw = st.log_likelihood - log_m
+        log_iw[~np.isfinite(log_iw)] = -np.inf
+        st.log_w = (log_iw - np.max(log_iw) if np.any(np.isfinite(log_iw))
+                    else np.zeros(self.n_particles))
+
+    def _detect(self, points: np.ndarray, y: np.ndarray, contradicted: bool) -> None:
+        """Test for a change point when due, and start a new segment at one."""
+        detector = self.detector
+        if detector is None:
+            return
+        detector.add(points, y)
+        if not detector.due(contradicted):
+            return
+        st = self.state
+        old = st.particles[int(np.argmax(st.log_likelihood))]
+        change = detector.test(self.likelihood, st.particles, old)
+        if change is not None:
+            self._restart(change)
+
+    def _restart(self, change: ChangePoint) -> None:
+        """The new segment's history, search and particles (see the module docstring)."""
+        self.change_points.append(change.reading)
+        points, y = self.detector.restart(change.reading)
+        history = MeasurementHistory(self.history.cell_size, self.history.decorrelation)
+        snapped = history.add(points, y)
+        self._context = MoveContext(self.prior, history,
+                                    snapped[np.flatnonzero(y)[-1]] if np.any(y) else None)
+        self._n_contacts = int(np.sum(y))
+        st, rng = self.state, self.rng
+        search, recovery = self.moves["global"], self.moves["recovery"]
+        search.restart(st, self._context, self._n_contacts)
+        recovery.calibrate(st, self._context, rng)
+        n = self.n_particles // 2
+        theta = np.concatenate([search.mixture.sample(n, rng)[0],
+                                recovery.candidates(self.n_particles - n, rng)[0]])
+        share = n / self.n_particles
+        log_m = np.logaddexp(np.log(share) + search.mixture.log_density(theta),
+                             np.log1p(-share) + recovery.log_density(theta))
+        self._importance(theta, log_m)
+        self._maybe_resample()
+        self._random_walk()
+
     def _recover(self) -> None:
         """Search the prior and the contact set again (see the module docstring)."""
         self._counts["collapse_recoveries"] += 1
         st, move = self.state, self.moves["recovery"]
         move.calibrate(st, self._context, self.rng)
         if not np.any(np.isfinite(st.log_w)):
-            theta, log_m = move.candidates(self.n_particles, self.rng)
-            st.particles = theta
-            st.ll_contact = self._target(theta, True)
-            st.ll_free = self._target(theta, False)
-            with np.errstate(invalid="ignore"):
-                log_iw = st.log_likelihood - log_m
-            log_iw[~np.isfinite(log_iw)] = -np.inf
-            st.log_w = (log_iw - np.max(log_iw) if np.any(np.isfinite(log_iw))
-                        else np.zeros(self.n_particles))
+            self._importance(*move.candidates(self.n_particles, self.rng))
         else:
             st.log_w -= np.max(st.log_w)
             self._maybe_resample()

@@ -32,7 +32,7 @@ from ergoloc.viz import _checks as check
 from ergoloc.viz import _layers as layers
 
 SNAPSHOT_REQUIRED = {"t", "belief_outlines"}
-SNAPSHOT_OPTIONAL = {"eid", "belief_alpha"}
+SNAPSHOT_OPTIONAL = {"eid", "belief_alpha", "true_outlines"}
 
 
 @dataclass(frozen=True)
@@ -49,12 +49,16 @@ class Snapshot:
         Outlines of the objects transformed by each sampled particle.
     alpha : ndarray, shape (P,)
         Opacity of each particle's shapes.
+    truth : list of ndarray, each (n, 2), or None
+        The true outlines at ``t`` when they differ from the figure's (a world
+        that moved).
     """
 
     t: float
     eid: np.ndarray | None
     belief: list[list[np.ndarray]]
     alpha: np.ndarray
+    truth: list[np.ndarray] | None = None
 
 
 @dataclass(frozen=True)
@@ -65,11 +69,13 @@ class LocalizationArtists:
     belief: PolyCollection
     path: Line2D
     head: Line2D
+    truth: PolyCollection
 
 
 def check_snapshot(name: str, value: Any) -> Snapshot:
     """Validate a snapshot dict with keys ``t``, ``belief_outlines`` and optional
-    ``eid`` (``(ny, nx)`` or None) and ``belief_alpha`` (number or ``(P,)``)."""
+    ``eid`` (``(ny, nx)`` or None), ``belief_alpha`` (number or ``(P,)``) and
+    ``true_outlines`` (the truth at ``t``, each ``(n, 2)``)."""
     rec = check.record(name, value, SNAPSHOT_REQUIRED, SNAPSHOT_OPTIONAL)
     t = check.scalar(f"{name}['t']", rec["t"])
     eid = rec.get("eid")
@@ -77,7 +83,10 @@ def check_snapshot(name: str, value: Any) -> Snapshot:
         eid = check.grid(f"{name}['eid']", eid, 2, "ny, nx")
     belief = check.belief(f"{name}['belief_outlines']", rec["belief_outlines"])
     alpha = check.alphas(f"{name}['belief_alpha']", rec.get("belief_alpha"), len(belief))
-    return Snapshot(t=t, eid=eid, belief=belief, alpha=alpha)
+    truth = rec.get("true_outlines")
+    if truth is not None:
+        truth = check.outline_list(f"{name}['true_outlines']", truth)
+    return Snapshot(t=t, eid=eid, belief=belief, alpha=alpha, truth=truth)
 
 
 def check_snapshots(name: str, value: Any, max_count: int | None = None) -> list[Snapshot]:
@@ -149,10 +158,10 @@ def draw_localization(ax: Axes, lower: np.ndarray, upper: np.ndarray, eid: np.nd
     layers.box_axes(ax, lower, upper)
     image = layers.draw_eid(ax, eid, lower, upper)
     coll = layers.draw_belief(ax, belief, alpha, belief_color)
-    layers.draw_outlines(ax, truth, layers.TRUTH_COLOR)
+    outlines = layers.draw_outlines(ax, truth, layers.TRUTH_COLOR)
     line = layers.draw_path(ax, path, layers.LOCALIZE_COLOR)
     head = layers.draw_head(ax, path, layers.LOCALIZE_COLOR)
-    return LocalizationArtists(image=image, belief=coll, path=line, head=head)
+    return LocalizationArtists(image=image, belief=coll, path=line, head=head, truth=outlines)
 
 
 def localization_handles(belief_color: str, trajectory_label: str = "trajectory") -> list:

@@ -176,7 +176,8 @@ def animate_localization(path: str | os.PathLike, frames: Sequence[dict[str, Any
     frames : list of dict
         Snapshots as in :func:`ergoloc.viz.plot_localization_snapshots`
         (keys ``t``, ``belief_outlines`` and optional ``eid``,
-        ``belief_alpha``), non-decreasing in ``t``, at most ``max_frames``.
+        ``belief_alpha``, ``true_outlines``), non-decreasing in ``t``, at most
+        ``max_frames``.
     search_lower, search_upper : array_like, shape (2,)
         Bounds of the search box W.
     true_outlines : list of array_like, each (n, 2)
@@ -208,7 +209,8 @@ def animate_localization(path: str | os.PathLike, frames: Sequence[dict[str, Any
     fig = layers.new_figure((4.6, 4.2), dpi)
     ax = fig.add_subplot()
     first = snaps[0]
-    art = panels.draw_localization(ax, lo, hi, first.eid, first.belief, first.alpha, truth,
+    art = panels.draw_localization(ax, lo, hi, first.eid, first.belief, first.alpha,
+                                   truth if first.truth is None else first.truth,
                                    panels.until(traj, traj_t, first.t), belief_color)
     if any(s.eid is not None for s in snaps):
         fig.colorbar(art.image, ax=ax, label=layers.EID_LABEL, shrink=0.8, extend="max")
@@ -222,6 +224,8 @@ def animate_localization(path: str | os.PathLike, frames: Sequence[dict[str, Any
         art.belief.set_facecolor(face)
         art.belief.set_edgecolor(edge)
         layers.set_path(art.path, art.head, panels.until(traj, traj_t, snap.t))
+        if snap.truth is not None:
+            art.truth.set_verts(snap.truth)
         title.set_text(_localization_title(snap.t))
 
     return save_gif(_record(fig, ax, len(snaps), show), out, fps)

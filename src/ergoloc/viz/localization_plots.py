@@ -9,7 +9,8 @@
   blue.
 * :func:`plot_error_vs_time` -- the translation error ``||t_hat - t||`` and
   the rotation error ``|wrap(phi_hat - phi)|`` of the estimate over time, on
-  two stacked axes with the success thresholds dashed.
+  two stacked axes with the success thresholds dashed, and the times at which
+  the world moved and the filter declared change points as vertical lines.
 
 The caller transforms the outlines (``ergoloc.world.transform.apply``); these
 functions only draw arrays.  Files are written atomically; the format
@@ -57,7 +58,9 @@ def plot_localization_snapshots(path: str | os.PathLike, snapshots: Sequence[dic
         - ``"eid"`` (optional) : ``(ny, nx)`` EID on the search box (image
           convention, >= 0) or None;
         - ``"belief_alpha"`` (optional) : opacity, a number or ``(P,)`` in
-          ``[0, 1]``; default ``clip(2 / P, 0.04, 0.5)``.
+          ``[0, 1]``; default ``clip(2 / P, 0.04, 0.5)``;
+        - ``"true_outlines"`` (optional) : the true outlines at ``t``, for a
+          world that moved during the run; default ``true_outlines``.
 
         Laid out in balanced rows of at most 5 panels.
     search_lower, search_upper : array_like, shape (2,)
@@ -90,8 +93,9 @@ def plot_localization_snapshots(path: str | os.PathLike, snapshots: Sequence[dic
     image = None
     for snap, ax in zip(snaps, axes.flat, strict=False):
         shown = panels.until(traj, traj_t, snap.t)
-        art = panels.draw_localization(ax, lo, hi, snap.eid, snap.belief, snap.alpha, truth,
-                                       shown, belief_color)
+        art = panels.draw_localization(ax, lo, hi, snap.eid, snap.belief, snap.alpha,
+                                       truth if snap.truth is None else snap.truth, shown,
+                                       belief_color)
         ax.set_title(f"t = {snap.t:.2f} s", fontsize=10)
         if snap.eid is not None:
             image = art.image
@@ -108,6 +112,7 @@ def plot_localization_snapshots(path: str | os.PathLike, snapshots: Sequence[dic
 def plot_error_vs_time(path: str | os.PathLike, t: ArrayLike, translation_error: ArrayLike,
                        rotation_error: ArrayLike,
                        thresholds: tuple[float | None, float | None] | None = (0.05, 0.1), *,
+                       moves: ArrayLike = (), change_points: ArrayLike = (),
                        title: str | None = None, dpi: float = 110) -> Path:
     """Localization error over time on two stacked axes.
 
@@ -124,6 +129,10 @@ def plot_error_vs_time(path: str | os.PathLike, t: ArrayLike, translation_error:
     thresholds : (float or None, float or None) or None
         Success thresholds (translation, rotation) drawn as dashed lines;
         None, or a None entry, draws none.  Each given threshold must be > 0.
+    moves : array_like, shape (M,)
+        Times (s) at which the world moved, drawn as solid vertical lines.
+    change_points : array_like, shape (C,)
+        Times (s) of the change points the filter declared, dotted vertical lines.
     title : str, optional
         Figure title.
     dpi : float
@@ -136,6 +145,8 @@ def plot_error_vs_time(path: str | os.PathLike, t: ArrayLike, translation_error:
     """
     out = output_path(path, STATIC_SUFFIXES)
     time = check.nonempty_times("t", t)
+    marks = {"world moved": (check.times("moves", moves, label="M"), "-"),
+             "change point": (check.times("change_points", change_points, label="C"), ":")}
     trans = check.series("translation_error", translation_error, time.size)
     if (trans < 0).any():
         raise ValueError("translation_error: must be >= 0")
@@ -148,6 +159,10 @@ def plot_error_vs_time(path: str | os.PathLike, t: ArrayLike, translation_error:
     for ax, err, limit, label in ((ax_t, trans, limits[0], "translation error"),
                                   (ax_r, rot, limits[1], "rotation error [rad]")):
         ax.plot(time, err, color=layers.LOCALIZE_COLOR, linewidth=1.4, label="error")
+        for name, (times, style) in marks.items():
+            for k, at in enumerate(times):
+                ax.axvline(at, color=layers.MOVE_COLOR, linestyle=style, linewidth=1.2,
+                           label=name if k == 0 else None)
         layers.finish_error_axes(ax, label, limit)
     ax_r.set_xlabel("time [s]")
     if title is not None:

@@ -17,6 +17,11 @@ samples 0.02 s apart.  The robot works in the model frame with an
 :class:`~ergoloc.world.environment.Environment` or in the search space with
 a :class:`~ergoloc.world.environment.MovedEnvironment`.
 
+A world that moves during a run (``moves``): from each move's time ``at`` on
+the sensor reads that move's environment; a sample at ``t_k >= at`` reads the
+new one.  The robot itself is not displaced: the overlap sensor lets the
+sensing point lie inside an object, so an object may land on it.
+
 Recommended import::
 
     from ergoloc.world.kinematic import KinematicRobot
@@ -29,7 +34,13 @@ import math
 import numpy as np
 
 from ergoloc.grids import as_box
-from ergoloc.validation import check_array, check_generator, check_instance, check_positive
+from ergoloc.validation import (
+    check_array,
+    check_event_times,
+    check_generator,
+    check_instance,
+    check_positive,
+)
 from ergoloc.world.robot import Observation
 from ergoloc.world.sensor import ContactSensor
 
@@ -62,10 +73,15 @@ class KinematicRobot:
         only ever comes from a generator the caller chose.
     max_substep : float
         Longest integration sub-step in seconds, > 0.
+    moves : sequence of (float, environment)
+        ``(at, environment)`` pairs, ``at`` in seconds since reset, strictly
+        increasing and > 0: from ``at`` on the sensor reads ``environment``
+        (same dimension) instead.  Default none: the world never moves.
     """
 
     def __init__(self, dynamics, environment, sensor: ContactSensor, lower, upper, x0_position,
-                 rng: np.random.Generator | None = None, max_substep: float = 0.01):
+                 rng: np.random.Generator | None = None, max_substep: float = 0.01,
+                 moves=()):
         check_instance("sensor", sensor, ContactSensor)
         if sensor.mode != "overlap":
             raise ValueError(f"sensor.mode: the kinematic robot simulates 'overlap' contact only, "
@@ -88,8 +104,13 @@ class KinematicRobot:
         if rng is not None:
             check_generator("rng", rng)
         substep = check_positive("max_substep", max_substep)
+        self.move_times = check_event_times("moves", [at for at, _ in moves])
+        for i, (_, moved) in enumerate(moves):
+            if moved.dim != v:
+                raise ValueError(f"moves[{i}]: the environment must be {v}-D, got {moved.dim}-D")
         self.dynamics = dynamics
         self.environment = environment
+        self.environments = (environment, *(moved for _, moved in moves))
         self.sensor = sensor
         self.lower = lo
         self.upper = hi
@@ -199,8 +220,17 @@ class KinematicRobot:
                                             self.lower, self.upper)
         self._t = t_target
 
+    def _contains(self, sample_t: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """Whether each sample lies in an object of the world at its time."""
+        segment = np.searchsorted(self.move_times, sample_t, side="right")
+        out = np.zeros(len(positions), dtype=bool)
+        for k in np.unique(segment):
+            at = segment == k
+            out[at] = self.environments[k].contains(positions[at])
+        return out
+
     def _observation(self, sample_t: np.ndarray, positions: np.ndarray) -> Observation:
-        readings = self.sensor.read(self.environment, positions, self._rng)
+        readings = self.sensor.corrupt(self._contains(sample_t, positions), self._rng)
         return Observation(t=self._t, state=self._x.copy(),
                            position=self._x[self.dynamics.explore_index].copy(),
                            sample_t=sample_t, sample_positions=positions,

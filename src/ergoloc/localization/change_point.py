@@ -1,0 +1,171 @@
+"""Change points of theta: noticing that the environment has moved during stage 2.
+
+The filter's model (paper Sec. VI) takes theta as static.  A world that is
+bumped during the run breaks that: the readings after the move come from a
+new pose ``theta'``, and the history before it no longer holds for
+``theta'``.  The filter therefore models theta as piecewise constant with
+change points, at a small prior rate ``h`` per reading, each drawing a new
+pose from the prior ``p_0``, and tracks the most probable segmentation
+online (Adams and MacKay, 2007, truncated to the most probable run length):
+
+- **Test.**  Every ``period`` readings (and at once after a reading that
+  every particle rules out, at most every ``period // 4`` readings),
+  :class:`ChangeDetector` compares, on the last ``window`` readings ``R``
+  of the current segment (decorrelated like the history), the best
+  particle's log-likelihood ``max_i L_R(theta_i)`` with the optimum
+  ``L_R*`` of the certified global search over ``R`` alone
+  (:class:`~ergoloc.localization.global_search.GlobalSearch`).  The gap is
+  the generalized likelihood ratio of "the pose changed before these
+  readings" against "the belief's pose still holds" (Willsky and Jones,
+  1976); a change is declared when it exceeds the prior log-odds against
+  a change at a given reading, ``-ln h`` nats.  Without a change the gap
+  only measures how much better a pose fitted to ``R`` alone explains ``R``,
+  a few nats.
+- **Time.**  The change is placed at the reading ``k`` of the window that
+  maximizes ``sum_{i >= k} [l_i(theta_R*) - l_i(theta_old)]``, the
+  log-likelihood the new pose gains over the old one from ``k`` on
+  (``l_i`` the log-probability of reading ``i``, ``theta_old`` the
+  particle of highest segment log-likelihood).
+- **After.**  The readings before ``k`` are dropped: the filter's posterior
+  becomes ``p(theta | y_k..n) ∝ p_0(theta) prod_{i >= k} p(y_i | theta, x_i)``,
+  the posterior given the readings since the declared change point, and
+  the particles are drawn again (see
+  :meth:`~ergoloc.localization.particle_filter.ParticleFilter.update`).
+
+The detector does not use random numbers, so until it declares a change it
+leaves the filter's results exactly as without it.
+
+Recommended import::
+
+    from ergoloc.localization.change_point import ChangeDetector
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ergoloc.localization.global_search import GlobalSearch, SearchResult
+from ergoloc.localization.history import MeasurementHistory
+from ergoloc.validation import check_integer, check_interval
+
+
+@dataclass(frozen=True)
+class ChangePoint:
+    """A declared change of theta.
+
+    Attributes
+    ----------
+    reading : int
+        Index (over every reading given to the filter) of the first reading
+        of the new segment.
+    gap : float
+        ``L_R* - max_i L_R(theta_i)`` of the test, nats.
+    search : SearchResult
+        The global search over the test window.
+    """
+
+    reading: int
+    gap: float
+    search: SearchResult
+
+
+class ChangeDetector:
+    """Windowed generalized likelihood-ratio test for a change of theta (module docstring).
+
+    Parameters
+    ----------
+    search : GlobalSearch
+        The certified global search (shared with the global kernel).
+    rate : float
+        Prior probability ``h`` of a change per reading, in (0, 1).
+    window : int
+        Readings ``W`` of the test window (>= 1).
+    period : int
+        Readings between tests (>= 1).
+    cell_size, decorrelation : float
+        Of the filter's history (:class:`~ergoloc.localization.history.MeasurementHistory`),
+        applied to the window alike.
+    """
+
+    def __init__(self, search: GlobalSearch, rate: float, window: int, period: int,
+                 cell_size: float, decorrelation: float | None):
+        check_interval("change_rate", rate, 0.0, 1.0, closed="neither")
+        self.search = search
+        self.threshold = -math.log(rate)
+        self.window = check_integer("change_window", window, 1)
+        self.period = check_integer("change_period", period, 1)
+        self.cell_size, self.decorrelation = cell_size, decorrelation
+        self.tests = 0
+        self.last_gap = float("nan")
+        self.n_readings = 0  # every reading seen, over every segment
+        self._points = np.empty((0, 2))
+        self._readings = np.empty(0, dtype=bool)
+        self._last_test = 0
+
+    def add(self, points: np.ndarray, readings: np.ndarray) -> None:
+        """Keep the newest ``window`` readings (raw positions) of the current segment."""
+        self._points = np.concatenate([self._points, points])[-self.window:]
+        self._readings = np.concatenate([self._readings, readings])[-self.window:]
+        self.n_readings += len(readings)
+
+    def due(self, contradicted: bool) -> bool:
+        """Whether to test now: ``period`` readings since the last test, or a reading that
+        every particle rules out and ``period // 4`` since."""
+        since = self.n_readings - self._last_test
+        return since >= self.period or (contradicted and since >= max(1, self.period // 4))
+
+    def window_history(self) -> MeasurementHistory:
+        """The test window, decorrelated like the filter's history."""
+        history = MeasurementHistory(self.cell_size, self.decorrelation)
+        history.add(self._points, self._readings)
+        return history
+
+    def test(self, likelihood, particles: np.ndarray, old: np.ndarray) -> ChangePoint | None:
+        """Test the window against the particles; a change point when the gap exceeds
+        ``-ln h``.
+
+        Parameters
+        ----------
+        likelihood : ContactLikelihood
+        particles : ndarray, shape (P, 3)
+        old : ndarray, shape (3,)
+            The belief's pose before a change (the particle of highest segment
+            log-likelihood), against which the change is timed.
+        """
+        self._last_test = self.n_readings
+        self.tests += 1
+        h = self.window_history()
+        ll = likelihood.log_likelihood(particles, h.points, h.readings, h.counts)
+        best = int(np.argmax(ll))
+        result = self.search.search(h.points, h.readings, h.counts,
+                                    incumbents=particles[best][None])
+        self.last_gap = gap = result.polished_log_likelihood - float(ll[best])
+        if gap <= self.threshold:
+            return None
+        snapped = h.snap(self._points)
+        gain = np.diff(likelihood.log_prob(np.stack([old, result.polished]), snapped,
+                                           self._readings), axis=0)[0]
+        k = int(np.argmax(np.cumsum(gain[::-1])[::-1]))
+        return ChangePoint(self.n_readings - len(self._readings) + k, gap, result)
+
+    def restart(self, reading: int) -> tuple[np.ndarray, np.ndarray]:
+        """Start a segment at ``reading``: drop the older readings; return the kept ones
+        (raw positions ``(m, 2)`` and readings ``(m,)``)."""
+        keep = max(0, reading - (self.n_readings - len(self._readings)))
+        self._points, self._readings = self._points[keep:], self._readings[keep:]
+        self._last_test = self.n_readings
+        return self._points.copy(), self._readings.copy()
+
+
+def make_detector(moves: dict, settings, history: MeasurementHistory) -> ChangeDetector | None:
+    """The filter's detector from its settings
+    (:class:`~ergoloc.localization.filter_settings.FilterSettings`), sharing the global
+    kernel's search; None without a global kernel or with ``change_rate = 0``."""
+    glob = moves.get("global")
+    if glob is None or settings.change_rate == 0:
+        return None
+    return ChangeDetector(glob.search, settings.change_rate, settings.change_window,
+                          settings.change_period, history.cell_size, history.decorrelation)
