@@ -94,8 +94,10 @@ def test_detector_timing_and_restart(model):
     assert det.due(False) and det.n_readings == 400
     change = det.test(lik, BEFORE[None], BEFORE)
     assert change is not None and change.gap > det.threshold
-    assert 240 <= change.reading <= 270
-    assert errors(change.search.polished, AFTER)[0] < 0.05
+    # Placed at the move or a little after it (never before: the readings of the old
+    # pose would bias the new segment).
+    assert 245 <= change.reading <= 300
+    assert errors(change.theta, AFTER)[0] < 0.15
     kept_x, kept_y = det.restart(change.reading)
     assert len(kept_y) == 400 - change.reading
     np.testing.assert_array_equal(kept_x, x[change.reading:])

@@ -126,7 +126,8 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
     wall_start = time.perf_counter()
     try:
         stepper.run(progress)
-        physics = physics_record(stepper.robot, scenario.moved_environment())
+        physics = physics_record(stepper.robot, scenario.moved_environment(),
+                                 scenario.world_moves())
         conditions = run_conditions(stepper.robot, scenario, dry_run)
         motion = stepper.motion_metrics()
     finally:

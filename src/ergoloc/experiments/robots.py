@@ -28,7 +28,8 @@ readings per distance travelled instead of per unit of time.
 
 In stage 1 the robot works in the model frame P among the objects as given;
 in stage 2 in the search space W among the objects moved by the true
-``localize.theta``.
+``localize.theta``, which the simulated backends move again at the times of
+``[[localize.moves]]``.
 
 Recommended import::
 
@@ -45,6 +46,7 @@ from ergoloc.experiments.scenario import Scenario
 from ergoloc.names import HARDWARE_BACKENDS
 from ergoloc.world.escape import EscapingRobot
 from ergoloc.world.faults import DropoutRobot
+from ergoloc.world.transform import relative_motion
 from ergoloc.world.travel_gate import TravelGatedRobot
 
 #: The optional extra and the module a backend needs.
@@ -145,8 +147,11 @@ def _backend_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generat
     if backend == "mujoco":
         from ergoloc.world.physics.mujoco_robot import MujocoRobot
 
+        moves = ([(m.at, relative_motion(scenario.localize.theta, m.theta))
+                  for m in scenario.localize.moves] if stage == "localize" else [])
         return MujocoRobot(environment.outlines(), lower, upper, x0, rng=robot_rng,
-                           tracker_outages=scenario.faults.tracker_outages, **common, **options)
+                           tracker_outages=scenario.faults.tracker_outages, moves=moves,
+                           **common, **options)
     common["geofence"] = (lower, upper)
     if dry_run:
         from ergoloc.world.hardware.fakes import dry_run_robot
@@ -214,7 +219,7 @@ def run_conditions(robot, scenario: Scenario, dry_run: bool = False) -> dict:
 PHYSICS_FRAMES = 150
 
 
-def physics_record(robot, environment) -> dict | None:
+def physics_record(robot, environment, moves=()) -> dict | None:
     """What a physics run leaves for its animation and its penetration check.
 
     Parameters
@@ -223,15 +228,18 @@ def physics_record(robot, environment) -> dict | None:
         After the run.
     environment : Environment or MovedEnvironment
         The objects of the stage.
+    moves : sequence of (float, environment)
+        The world from each time on, when it moved during the run
+        (:meth:`~ergoloc.experiments.scenario.Scenario.world_moves`).
 
     Returns
     -------
     dict or None
         None for a robot without physics; else ``scene`` (the MuJoCo scene),
-        ``qpos`` (k, nq) and ``readings`` (k,) per sensor sample, and
-        ``min_clearance``: the smallest distance between the robot's true
-        surface and an object over the samples (negative: penetration), in
-        domain units.
+        ``qpos`` (k, nq), ``objects_pose`` (k, 3) and ``readings`` (k,) per
+        sensor sample, and ``min_clearance``: the smallest distance between
+        the robot's true surface and an object (where it was then) over the
+        samples (negative: penetration), in domain units.
     """
     scene = getattr(robot, "scene", None)
     recorded = getattr(robot, "recorded", None)
@@ -239,10 +247,13 @@ def physics_record(robot, environment) -> dict | None:
         return None
     log = recorded()
     true = log["true_position"]
-    clearance = (float(np.min(environment.signed_distance(true))) - contact_margin(robot)
+    worlds = [environment, *(moved for _, moved in moves)]
+    segment = np.searchsorted([at for at, _ in moves], log["t"], side="right")
+    clearance = (min(float(np.min(worlds[k].signed_distance(true[segment == k])))
+                     for k in np.unique(segment)) - contact_margin(robot)
                  if len(true) else None)
-    return {"scene": scene, "qpos": log["qpos"], "readings": log["reading"],
-            "min_clearance": clearance}
+    return {"scene": scene, "qpos": log["qpos"], "objects_pose": log["objects_pose"],
+            "readings": log["reading"], "min_clearance": clearance}
 
 
 def write_physics_animation(record: dict | None, path) -> None:
@@ -257,6 +268,7 @@ def write_physics_animation(record: dict | None, path) -> None:
 
     stride = max(1, -(-len(record["qpos"]) // PHYSICS_FRAMES))
     render_animation(record["scene"], record["qpos"], path, readings=record["readings"],
+                     objects_pose=record["objects_pose"],
                      stride=stride)
 
 

@@ -105,9 +105,6 @@ overlap sensing: the travel gate (domain units), the model grid (cells per axis,
 the learner options merged under the file's own.  The reasons and the measurements are in
 docs/design-notes.md."""
 
-MOVABLE_BACKENDS = ("kinematic",)
-"""Backends whose world ``[[localize.moves]]`` can move (a real world is moved by hand)."""
-
 DEFAULT_LOCALIZE_UNIFORM_WEIGHT = 0.5
 """Default stage-2 exploration floor ``[localize] uniform_weight`` (see docs/design-notes.md)."""
 
@@ -549,7 +546,8 @@ class LocalizeConfig(_Table):
     """Stage 2 exploration floor: weight of the uniform density mixed with the normalized
     information density, in [0, 1]; 0 is the paper's pure EID target."""
     moves: list[MoveSpec] = Field(default_factory=list)
-    """The world moves during the run (``[[localize.moves]]``, simulated backends only): at
+    """The world moves during the run (``[[localize.moves]]``, simulated backends only; a real
+    world is moved by hand): at
     each entry's ``at`` the objects jump to its ``theta``; the errors are then measured
     against the newest pose.  Default none: the world stays at ``theta``."""
     filter: dict[str, Any] = Field(default_factory=dict, json_schema_extra=_filter_table_schema)
@@ -731,9 +729,9 @@ class Scenario(_Table):
         _check_start("localize.x0", loc.x0, loc.search_lower, loc.search_upper,
                      env.transformed(loc.theta, self.domain.centre), "the search space")
         backend = self.robot.backend
-        if loc.moves and backend not in MOVABLE_BACKENDS:
+        if loc.moves and backend not in SIMULATED_BACKENDS:
             raise ValueError(f"localize.moves: the world can be moved only in simulation "
-                             f"(robot.backend = {' or '.join(map(repr, MOVABLE_BACKENDS))}), "
+                             f"(robot.backend = {' or '.join(map(repr, SIMULATED_BACKENDS))}), "
                              f"got robot.backend = {backend!r}")
 
     # --- access -------------------------------------------------------------------------------
@@ -766,6 +764,10 @@ class Scenario(_Table):
         return MovedEnvironment(self.environment(), loc.theta if theta is None else theta,
                                 self.domain.centre)
 
+    def world_moves(self) -> list[tuple[float, MovedEnvironment]]:
+        """``(at, environment moved to that move's pose)`` of every ``[[localize.moves]]``."""
+        return [(m.at, self.moved_environment(m.theta)) for m in self.require_localize().moves]
+
     def dynamics(self) -> ControlAffine:
         """The robot model of ``[robot]`` in the domain's dimension."""
         return make_dynamics(self.robot.dynamics, self.dim, self.robot.u_max)
@@ -784,8 +786,7 @@ class Scenario(_Table):
             Sensor-noise generator.
         """
         environment, lower, upper, x0 = self.stage_world(stage)
-        moves = ([(m.at, self.moved_environment(m.theta)) for m in self.localize.moves]
-                 if stage == "localize" else [])
+        moves = self.world_moves() if stage == "localize" else []
         return KinematicRobot(self.dynamics(), environment, self.contact_sensor(), lower, upper,
                               x0, rng=rng, moves=moves)
 

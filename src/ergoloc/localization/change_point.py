@@ -21,11 +21,21 @@ online (Adams and MacKay, 2007, truncated to the most probable run length):
   a change at a given reading, ``-ln h`` nats.  Without a change the gap
   only measures how much better a pose fitted to ``R`` alone explains ``R``,
   a few nats.
-- **Time.**  The change is placed at the reading ``k`` of the window that
-  maximizes ``sum_{i >= k} [l_i(theta_R*) - l_i(theta_old)]``, the
-  log-likelihood the new pose gains over the old one from ``k`` on
-  (``l_i`` the log-probability of reading ``i``, ``theta_old`` the
-  particle of highest segment log-likelihood).
+- **Time.**  The generalized likelihood ratio is maximized over the change
+  time as well, on :data:`CANDIDATES` evenly spaced readings ``k`` of the
+  window: ``L_{<k}(theta_old) + max_theta L_{>=k}(theta)``, ``theta_old``
+  the particle of highest segment log-likelihood and the maximum the
+  global search's over the readings from ``k`` on (a pose fitted to the
+  whole window also fits the readings before the move, and would pull the
+  change too early).  With that candidate's optimum as ``theta_new`` the
+  change is then placed at the reading ``k`` that maximizes
+  ``sum_{i >= k} [l_i(theta_new) - l_i(theta_old)]``, the log-likelihood
+  the new pose gains over the old one from ``k`` on (``l_i`` the
+  log-probability of reading ``i``), the latest within :data:`TIME_SLACK`
+  nats of the maximum (readings that both poses explain alike, such as
+  free space far from every object, do not tell when the move happened;
+  counting them to the old segment loses little, while a reading of the
+  old pose counted to the new one biases its posterior).
 - **After.**  The readings before ``k`` are dropped: the filter's posterior
   becomes ``p(theta | y_k..n) ∝ p_0(theta) prod_{i >= k} p(y_i | theta, x_i)``,
   the posterior given the readings since the declared change point, and
@@ -52,6 +62,12 @@ from ergoloc.localization.history import MeasurementHistory
 from ergoloc.validation import check_integer, check_interval
 
 
+#: Nats: the change is placed at the latest reading that is this close to the best split.
+TIME_SLACK = 1.0
+#: Candidate change times per window for the likelihood ratio's maximum over the time.
+CANDIDATES = 8
+
+
 @dataclass(frozen=True)
 class ChangePoint:
     """A declared change of theta.
@@ -63,13 +79,14 @@ class ChangePoint:
         of the new segment.
     gap : float
         ``L_R* - max_i L_R(theta_i)`` of the test, nats.
-    search : SearchResult
-        The global search over the test window.
+    theta : ndarray, shape (3,)
+        The new pose the change was timed with (the global search's optimum of
+        the readings after the best candidate change time).
     """
 
     reading: int
     gap: float
-    search: SearchResult
+    theta: np.ndarray
 
 
 class ChangeDetector:
@@ -117,11 +134,31 @@ class ChangeDetector:
         since = self.n_readings - self._last_test
         return since >= self.period or (contradicted and since >= max(1, self.period // 4))
 
-    def window_history(self) -> MeasurementHistory:
-        """The test window, decorrelated like the filter's history."""
+    def window_history(self, part: slice = slice(None)) -> MeasurementHistory:
+        """The test window (or a part of it), decorrelated like the filter's history."""
         history = MeasurementHistory(self.cell_size, self.decorrelation)
-        history.add(self._points, self._readings)
+        history.add(self._points[part], self._readings[part])
         return history
+
+    def _new_pose(self, likelihood, old: np.ndarray, whole: SearchResult) -> np.ndarray:
+        """The optimum after the best candidate change time (see the module docstring)."""
+        n = len(self._readings)
+        best, theta = whole.polished_log_likelihood, whole.polished
+        for k in range(max(1, n // CANDIDATES), n, max(1, n // CANDIDATES)):
+            before, after = self.window_history(slice(None, k)), self.window_history(slice(k, None))
+            result = self.search.search(after.points, after.readings, after.counts)
+            score = result.polished_log_likelihood + float(likelihood.log_likelihood(
+                old[None], before.points, before.readings, before.counts)[0])
+            if score > best:
+                best, theta = score, result.polished
+        return theta
+
+    def _split(self, likelihood, snapped: np.ndarray, old: np.ndarray, new: np.ndarray) -> int:
+        """Window index from which ``new`` explains the readings best against ``old``."""
+        gain = np.diff(likelihood.log_prob(np.stack([old, new]), snapped, self._readings),
+                       axis=0)[0]
+        total = np.cumsum(gain[::-1])[::-1]
+        return int(np.flatnonzero(total >= total.max() - TIME_SLACK)[-1])
 
     def test(self, likelihood, particles: np.ndarray, old: np.ndarray) -> ChangePoint | None:
         """Test the window against the particles; a change point when the gap exceeds
@@ -145,11 +182,9 @@ class ChangeDetector:
         self.last_gap = gap = result.polished_log_likelihood - float(ll[best])
         if gap <= self.threshold:
             return None
-        snapped = h.snap(self._points)
-        gain = np.diff(likelihood.log_prob(np.stack([old, result.polished]), snapped,
-                                           self._readings), axis=0)[0]
-        k = int(np.argmax(np.cumsum(gain[::-1])[::-1]))
-        return ChangePoint(self.n_readings - len(self._readings) + k, gap, result)
+        theta = self._new_pose(likelihood, old, result)
+        k = self._split(likelihood, h.snap(self._points), old, theta)
+        return ChangePoint(self.n_readings - len(self._readings) + k, gap, theta)
 
     def restart(self, reading: int) -> tuple[np.ndarray, np.ndarray]:
         """Start a segment at ``reading``: drop the older readings; return the kept ones

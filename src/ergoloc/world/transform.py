@@ -60,6 +60,27 @@ def apply(theta, points, centre) -> np.ndarray:
     return np.stack([x, y], axis=-1)
 
 
+def relative_motion(theta_from, theta_to) -> np.ndarray:
+    """The rigid motion ``x -> R(phi) x + t`` of W, as ``(t_x, t_y, phi)`` about the origin,
+    that takes an environment at pose ``theta_from`` to pose ``theta_to``.
+
+    ``g(theta_to) g(theta_from)^{-1}``: ``phi = phi_to - phi_from`` and
+    ``t = t_to - R(phi) t_from``, whatever the centre ``c_P``.
+
+    Parameters
+    ----------
+    theta_from, theta_to : array_like, shape (3,)
+
+    Returns
+    -------
+    ndarray, shape (3,)
+    """
+    a, b = np.asarray(theta_from, dtype=float), np.asarray(theta_to, dtype=float)
+    phi = float(wrap_angle(b[2] - a[2]))
+    c, s = np.cos(phi), np.sin(phi)
+    return np.array([b[0] - (c * a[0] - s * a[1]), b[1] - (s * a[0] + c * a[1]), phi])
+
+
 def inverse(theta, points, centre) -> np.ndarray:
     """Map search-space points to the model frame: ``s_bar = g(theta)^{-1} s_W``.
 

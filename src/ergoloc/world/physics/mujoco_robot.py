@@ -45,6 +45,13 @@ sensor sample taken, as the hardware loop does
 (:class:`~ergoloc.world.pose_hold.PoseHold`); when frames are back the next
 step commands it again.
 
+A world that moves (``moves``): at each move's time the objects jump by a
+rigid motion (:class:`~ergoloc.world.physics.moving.ObjectMoves`), before
+the physics step that reaches that time (so a sample taken then sees the
+moved objects); a robot an object lands on is put at
+the nearest free place, at rest.  ``recorded()["objects_pose"]`` has the
+objects' motion at each sample.
+
 Randomness (tracker and IMU noise) comes only from the generator given to
 the constructor or created by ``reset(seed)``; runs are bit-for-bit
 repeatable.
@@ -64,9 +71,11 @@ from ergoloc.validation import check_choice, check_generator, check_positive
 from ergoloc.world.faults import check_outages, in_outage
 from ergoloc.world.physics.collision import CollisionConfig, CollisionDetector, body_frame
 from ergoloc.world.physics.drive import SpheroDrive, VelocityCommand, heading_speed
+from ergoloc.world.physics.moving import ObjectMoves
 from ergoloc.world.physics.scene import (
     IMU_SENSOR,
     IMU_SITE,
+    OBJECTS_BODY,
     ROBOT_BODY,
     ROBOT_GEOM,
     SpheroBody,
@@ -152,6 +161,10 @@ class MujocoRobot:
     pose_timeout : float
         Age (s) of the last tracker frame beyond which the robot is stopped
         until frames are back.
+    moves : sequence of (float, array_like)
+        ``(at, motion)``: from ``at`` (s since reset) on, the objects are
+        moved by the rigid motion ``motion = (t_x, t_y, phi)``,
+        ``x -> R(phi) x + t`` (domain units), from where they were given.
     """
 
     def __init__(
@@ -176,6 +189,7 @@ class MujocoRobot:
         n_outline: int = 64,
         tracker_outages=(),
         pose_timeout: float = 0.5,
+        moves=(),
     ):
         mujoco = import_mujoco()
         self.tracker_outages = check_outages(tracker_outages)
@@ -208,7 +222,9 @@ class MujocoRobot:
             walls=walls,
             object_height=object_height,
             n_outline=n_outline,
+            movable=bool(moves),
         )
+        self.object_moves = ObjectMoves(moves, self.scene)
         self.length_scale = self.scene.length_scale
         self.command = VelocityCommand(
             self.drive.max_speed / self.length_scale, u_max, command_mode
@@ -219,6 +235,8 @@ class MujocoRobot:
         self._body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, ROBOT_BODY)
         self._robot_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, ROBOT_GEOM)
         self._site_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, IMU_SITE)
+        self._objects_mocap = (int(self.model.body_mocapid[mujoco.mj_name2id(
+            self.model, mujoco.mjtObj.mjOBJ_BODY, OBJECTS_BODY)]) if moves else -1)
         sensor_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, IMU_SENSOR)
         self._sensor_adr = int(self.model.sensor_adr[sensor_id])
         self._geom_object = np.full(self.model.ngeom, -1, dtype=int)
@@ -264,6 +282,7 @@ class MujocoRobot:
                 "contact_object",
                 "command_velocity",
                 "qpos",
+                "objects_pose",
             )
         }
         self._detections: list[float] = []
@@ -291,6 +310,7 @@ class MujocoRobot:
         self.data.qpos[2] = self.body.radius
         self.data.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
         mj.mj_forward(self.model, self.data)
+        self.object_moves.reset()
         self._reset_state()
         self.command.reset()
         self.detector.reset()
@@ -336,6 +356,19 @@ class MujocoRobot:
         self._imu_sum += acc[0:2]
         self._imu_count += 1
         self._record_contacts(v_before)
+
+    def _move_objects(self) -> None:
+        """Make the next move of the objects (see the module docstring)."""
+        tx, ty, phi = self.object_moves.advance()
+        s, d = self.length_scale, self.data
+        d.mocap_pos[self._objects_mocap] = (tx * s, ty * s, 0.0)
+        d.mocap_quat[self._objects_mocap] = (np.cos(phi / 2), 0.0, 0.0, np.sin(phi / 2))
+        p = self._true_position() / s
+        radius = self.body.radius / s
+        if self.object_moves.clearance(p)[0] < radius:
+            d.qpos[0:2] = self.object_moves.free_place(p, radius) * s
+            d.qvel[:] = 0.0
+        self._mj.mj_forward(self.model, d)
 
     def _obstacle_contact(self) -> tuple[int, np.ndarray] | None:
         """(object index, contact normal (3,)) of a robot-obstacle contact, or None.
@@ -414,6 +447,7 @@ class MujocoRobot:
         log["contact_object"].append(self._latched_object)
         log["command_velocity"].append(self._v_cmd.copy())
         log["qpos"].append(self.data.qpos.copy())
+        log["objects_pose"].append(self.object_moves.pose.copy())
         out["t"].append(self.t)
         out["p"].append(p)
         out["y"].append(int(self._latched_event))
@@ -451,6 +485,8 @@ class MujocoRobot:
         sample_period = 1.0 / self.rate_hz
         out: dict[str, list] = {"t": [], "p": [], "y": []}
         for _ in range(n_steps):
+            if self.object_moves.due(self.t + self.dt_physics):
+                self._move_objects()
             self._physics_step()
             t = self.t
             while self._next_imu * imu_period <= t + _EPS_T:
@@ -492,7 +528,8 @@ class MujocoRobot:
             from the physics: ``true_position`` (k, 2), ``contact`` (MuJoCo
             contact with an object or wall since the previous sample),
             ``contact_object`` (object index, -2 wall, -1 none), ``qpos``
-            (k, 7).  Per event: ``detection_t`` (E,) times of reported
+            (k, 7), ``objects_pose`` (k, 3) the objects' rigid motion (zero
+            until a move).  Per event: ``detection_t`` (E,) times of reported
             collisions; ``bump_start``, ``bump_end``, ``bump_object``,
             ``bump_speed`` (B,) true contact episodes (contacts less than
             ``BUMP_MERGE_GAP`` apart merged) with the approach speed along the contact
@@ -509,6 +546,7 @@ class MujocoRobot:
             "contact_object": np.asarray(log["contact_object"], dtype=int),
             "command_velocity": np.asarray(log["command_velocity"], dtype=float).reshape(-1, 2),
             "qpos": np.asarray(log["qpos"], dtype=float).reshape(-1, self.model.nq),
+            "objects_pose": np.asarray(log["objects_pose"], dtype=float).reshape(-1, 3),
             "detection_t": np.asarray(self._detections, dtype=float),
         }
         bumps = np.asarray(self._bumps, dtype=float).reshape(-1, 4)

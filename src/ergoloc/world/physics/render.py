@@ -76,10 +76,12 @@ def _render_frames(job_path: str) -> None:
     job = np.load(job_path)
     xml = str(job["xml"])
     qpos = job["qpos"]
+    objects_pose = job["objects_pose"]
     readings = job["readings"]
     w, h = (int(v) for v in job["size"])
     lower, upper = job["lower"], job["upper"]
     radius = float(job["radius"])
+    scale = float(job["scale"])
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
     cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA)
@@ -92,6 +94,10 @@ def _render_frames(job_path: str) -> None:
     images = []
     for k in range(len(qpos)):
         data.qpos[:] = qpos[k]
+        if model.nmocap:
+            tx, ty, phi = objects_pose[k]
+            data.mocap_pos[0] = (tx * scale, ty * scale, 0.0)
+            data.mocap_quat[0] = (math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2))
         mujoco.mj_forward(model, data)
         renderer.update_scene(data, camera=cam_id)
         img = Image.fromarray(renderer.render())
@@ -142,6 +148,7 @@ def render_animation(
     path,
     *,
     readings=None,
+    objects_pose=None,
     fps: float = 20.0,
     size: tuple[int, int] = (320, 240),
     stride: int = 1,
@@ -160,6 +167,9 @@ def render_animation(
         Output GIF file.
     readings : array_like, shape (k,), optional
         Collision readings per frame; reported collisions are marked.
+    objects_pose : array_like, shape (k, 3), optional
+        The objects' rigid motion per frame in a scene whose objects move
+        (``MujocoRobot.recorded()["objects_pose"]``); default none.
     fps : float
         Frames per second of the GIF (> 0).
     size : (width, height)
@@ -181,6 +191,10 @@ def render_animation(
     if q.ndim != 2 or q.shape[0] < 1 or q.shape[1] < 7:
         raise ValueError(f"qpos: must have shape (k, nq) with k >= 1, nq >= 7, got {q.shape}")
     y = np.zeros(len(q), dtype=int) if readings is None else np.asarray(readings, dtype=int)
+    poses = (np.zeros((len(q), 3)) if objects_pose is None
+             else np.asarray(objects_pose, dtype=float))
+    if poses.shape != (len(q), 3):
+        raise ValueError(f"objects_pose: must have shape ({len(q)}, 3), got {poses.shape}")
     if y.shape != (len(q),):
         raise ValueError(f"readings: must have shape ({len(q)},), got {y.shape}")
     check_positive("fps", fps)
@@ -199,6 +213,8 @@ def render_animation(
             xml=np.array(scene.xml),
             qpos=q[:: int(stride)],
             readings=y[:: int(stride)],
+            objects_pose=poses[:: int(stride)],
+            scale=np.array(scene.length_scale),
             size=np.array([w, h]),
             lower=scene.lower * scene.length_scale,
             upper=scene.upper * scene.length_scale,

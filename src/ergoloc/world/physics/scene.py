@@ -15,6 +15,11 @@ Objects are given either as ``(n, 2)`` vertex arrays or as shapes with an
 outline points all lie on one circle is taken as that circle, any other
 shape as the polygon of its outline with ``n_outline`` points.
 
+With ``movable`` the objects' prisms hang from one mocap body
+(:data:`OBJECTS_BODY`) at the origin instead of the world body, so that
+setting that body's pose moves every object rigidly during a run (a world
+that moves); its bounding volumes stay those of the body's own frame.
+
 Arena walls (boxes ``wall_thickness`` thick) have their inner faces at the
 domain bounds.  The robot is a sphere of a Sphero SPRK's size and mass
 (diameter 73 mm, 185 g) on a free joint, with an accelerometer site at its
@@ -60,6 +65,7 @@ from ergoloc.world.physics.polygons import (
 
 ROBOT_GEOM = "robot"
 ROBOT_BODY = "robot"
+OBJECTS_BODY = "objects"
 IMU_SITE = "imu"
 IMU_SENSOR = "imu_accel"
 
@@ -275,6 +281,7 @@ def build_scene(
     wall_thickness: float = 0.05,
     n_outline: int = 64,
     render_size: tuple[int, int] = (640, 480),
+    movable: bool = False,
 ) -> Scene:
     """Build the MJCF scene of the robot at ``x0`` among ``objects``.
 
@@ -301,6 +308,9 @@ def build_scene(
     render_size : (width, height)
         Largest offscreen image size (pixels) the scene can be rendered at;
         its aspect ratio sets the height of the ``top`` camera.
+    movable : bool
+        Put the objects on the mocap body :data:`OBJECTS_BODY` (see the
+        module docstring).
 
     Returns
     -------
@@ -336,6 +346,9 @@ def build_scene(
         'material="object"'
     )
     assets, geoms, geom_object = _object_geoms(pieces, s, object_height, obstacle)
+    if movable:
+        geoms = [f'<body name="{OBJECTS_BODY}" mocap="true" pos="0 0 0">{"".join(geoms)}'
+                 "</body>"]
     if walls:
         wall_attrs = obstacle.replace('material="object"', 'material="wall"')
         for k, geom in enumerate(_wall_geoms(lo * s, hi * s, wall_thickness, wall_height,
