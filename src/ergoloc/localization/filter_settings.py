@@ -86,7 +86,7 @@ class FilterSettings:
         a change point is declared when the windowed likelihood-ratio test
         gains more than ``-ln change_rate`` nats
         (:mod:`~ergoloc.localization.change_point`, needs the global search);
-        0 never tests; default 1e-8.
+        0 never tests; default 1e-4.
     change_window : int
         Latest readings of the test window (>= 1); default 400.
     change_period : int
@@ -110,7 +110,7 @@ class FilterSettings:
     global_std: tuple[float, float] = (0.01, math.radians(1.0))
     global_prior_share: float = 0.1
     estimate_window: tuple[float, float] = (0.05, 0.1)
-    change_rate: float = 1e-8
+    change_rate: float = 1e-4
     change_window: int = 400
     change_period: int = 100
 
