@@ -58,7 +58,8 @@ FAILURES = ("none", "search", "model", "error")
 COLUMNS = ("layout", "controller", "seed", "tx", "ty", "phi", "tx_est", "ty_est", "phi_est",
            "translation_error", "rotation_error", "success", "failure", "auc", "brier",
            "objects_found", "objects_total", "contacts", "time_to_converge_s",
-           "time_to_recover_s", "change_points", "history_ll_true", "history_ll_estimate", "history_ll_best", "mode_success",
+           "time_to_recover_s", "change_points", "history_ll_true", "history_ll_estimate",
+           "history_ll_best", "mode_success",
            "explore_longest_stall_s", "localize_longest_stall_s", "escapes",
            "explore_wall_time_s", "wall_time_s", "error")
 #: Localization figures are drawn for this many of the worst runs.

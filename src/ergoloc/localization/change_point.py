@@ -61,7 +61,6 @@ from ergoloc.localization.global_search import GlobalSearch, SearchResult
 from ergoloc.localization.history import MeasurementHistory
 from ergoloc.validation import check_integer, check_interval
 
-
 #: Nats: the change is placed at the latest reading that is this close to the best split.
 TIME_SLACK = 1.0
 #: Candidate change times per window for the likelihood ratio's maximum over the time.

@@ -142,6 +142,21 @@ def _render_with(backend: str, job: str, out: Path, package_root: str,
     return lines[-1] if lines else "failed"
 
 
+def _frame_arrays(qpos, readings, objects_pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The checked per-frame arrays of :func:`render_animation` (zeros for those not given)."""
+    q = np.asarray(qpos, dtype=float)
+    if q.ndim != 2 or q.shape[0] < 1 or q.shape[1] < 7:
+        raise ValueError(f"qpos: must have shape (k, nq) with k >= 1, nq >= 7, got {q.shape}")
+    y = np.zeros(len(q), dtype=int) if readings is None else np.asarray(readings, dtype=int)
+    if y.shape != (len(q),):
+        raise ValueError(f"readings: must have shape ({len(q)},), got {y.shape}")
+    poses = (np.zeros((len(q), 3)) if objects_pose is None
+             else np.asarray(objects_pose, dtype=float))
+    if poses.shape != (len(q), 3):
+        raise ValueError(f"objects_pose: must have shape ({len(q)}, 3), got {poses.shape}")
+    return q, y, poses
+
+
 def render_animation(
     scene,
     qpos,
@@ -187,16 +202,7 @@ def render_animation(
         The GIF written, or ``None`` when no backend could render (a warning
         says why).
     """
-    q = np.asarray(qpos, dtype=float)
-    if q.ndim != 2 or q.shape[0] < 1 or q.shape[1] < 7:
-        raise ValueError(f"qpos: must have shape (k, nq) with k >= 1, nq >= 7, got {q.shape}")
-    y = np.zeros(len(q), dtype=int) if readings is None else np.asarray(readings, dtype=int)
-    poses = (np.zeros((len(q), 3)) if objects_pose is None
-             else np.asarray(objects_pose, dtype=float))
-    if poses.shape != (len(q), 3):
-        raise ValueError(f"objects_pose: must have shape ({len(q)}, 3), got {poses.shape}")
-    if y.shape != (len(q),):
-        raise ValueError(f"readings: must have shape ({len(q)},), got {y.shape}")
+    q, y, poses = _frame_arrays(qpos, readings, objects_pose)
     check_positive("fps", fps)
     check_integer("stride", stride, 1)
     w, h = (int(v) for v in size)

@@ -347,8 +347,7 @@ def build_scene(
     )
     assets, geoms, geom_object = _object_geoms(pieces, s, object_height, obstacle)
     if movable:
-        geoms = [f'<body name="{OBJECTS_BODY}" mocap="true" pos="0 0 0">{"".join(geoms)}'
-                 "</body>"]
+        geoms = [f'<body name="{OBJECTS_BODY}" mocap="true">{"".join(geoms)}</body>']
     if walls:
         wall_attrs = obstacle.replace('material="object"', 'material="wall"')
         for k, geom in enumerate(_wall_geoms(lo * s, hi * s, wall_thickness, wall_height,
