@@ -29,7 +29,8 @@ from ergoloc.models import learner_parameters
 
 #: Robot constructor parameters a run fills in from the scenario, by backend.
 SUPPLIED_TO_ROBOT = {
-    "mujoco": ("objects", "lower", "upper", "x0", "rate_hz", "u_max", "rng", "tracker_outages"),
+    "mujoco": ("objects", "lower", "upper", "x0", "rate_hz", "u_max", "rng", "tracker_outages",
+               "moves"),
     "sphero": ("x0", "rate_hz", "u_max", "geofence"),
     "ros": ("rate_hz", "u_max", "geofence"),
 }
