@@ -84,6 +84,9 @@ def test_filter_concentrates_with_many_readings(problem):
     assert rotation_error(mean, TRUTH[0]) < 0.15
     mode, _ = pf.mode_estimate()
     assert mode.shape == (6,)
+    # A world that moves is planar: the SE(3) filter has a global kernel but no change test.
+    assert "global" in pf.moves and pf.detector is None
+    assert pf.change_points == [] and pf.diagnostics()["change_tests"] == 0
 
 
 def test_planar_only_options_are_refused(problem):

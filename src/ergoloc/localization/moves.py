@@ -119,6 +119,28 @@ class ParticleState:
         self.ll_free = self.ll_free[idx]
         self.log_w = np.zeros(len(idx))
 
+    def assimilate(self, log_p: np.ndarray, y: np.ndarray) -> None:
+        """Add readings ``y`` (N,) of log-probabilities ``log_p`` (P, N) to the ``L_n`` parts
+        and the log-weights (``-inf`` for a particle with a non-finite sum)."""
+        inc_contact, inc_free = np.sum(log_p[:, y], axis=1), np.sum(log_p[:, ~y], axis=1)
+        bad = ~np.isfinite(inc_contact + inc_free)
+        inc_contact[bad] = inc_free[bad] = -np.inf
+        self.ll_contact += inc_contact
+        self.ll_free += inc_free
+        self.log_w += inc_contact + inc_free
+
+    def replace(self, particles: np.ndarray, ll_contact: np.ndarray, ll_free: np.ndarray,
+                log_m: np.ndarray) -> None:
+        """New particles drawn from a density ``exp(log_m)``, with their ``L_n`` parts
+        (``-inf`` outside the prior), weighted by ``pi / m`` (largest log-weight 0; equal
+        weights when none is finite)."""
+        self.particles, self.ll_contact, self.ll_free = particles, ll_contact, ll_free
+        with np.errstate(invalid="ignore"):
+            log_iw = self.log_likelihood - log_m
+        log_iw[~np.isfinite(log_iw)] = -np.inf
+        self.log_w = (log_iw - np.max(log_iw) if np.any(np.isfinite(log_iw))
+                      else np.zeros(self.size))
+
 
 @dataclass
 class MoveContext:
@@ -401,6 +423,13 @@ class GlobalMove(Move):
             return "moves"
         return None
 
+    def ready(self, state, context, n_contacts: int, rng) -> bool:
+        """Whether to make the moves now (:meth:`due`), after a new search when it is due
+        (:meth:`calibrate`)."""
+        due = self.due(n_contacts, context.history.n_readings,
+                       float(np.max(state.log_likelihood)))
+        return due == "moves" or (due == "search" and self.calibrate(state, context, rng))
+
     def calibrate(self, state, context, rng) -> bool:
         """Run the search on the whole history and propose around its modes."""
         h = context.history
@@ -413,6 +442,20 @@ class GlobalMove(Move):
         self._mixture = self.mixture(self.result.modes, self.result.mode_log_likelihood,
                                      self.std, context.prior, self.prior_share)
         return True
+
+    @property
+    def modes_proposal(self) -> ModeMixture | None:
+        """The proposal around the last search's modes (None before the first search)."""
+        return self._mixture
+
+    def restart(self, state, context, n_contacts: int) -> None:
+        """Start over on a new history (a change point): search it now, and schedule the
+        next searches as from the start for its ``n_contacts`` contacts."""
+        self._next = self.first
+        while self._next <= n_contacts:
+            self._next *= 2
+        self._last_moves = 0
+        self.calibrate(state, context, None)
 
     def propose(self, state, rng):
         proposal, log_q_new = self._mixture.sample(state.size, rng)

@@ -6,9 +6,12 @@ vector, :mod:`ergoloc.world.transform3`) for a 3-D one, is static, so after
 ``L_n`` the log-likelihood of the compact, decorrelated history
 (:mod:`ergoloc.localization.history`); every particle carries its ``L_n``.
 This class only orchestrates: the prior is
-:func:`~ergoloc.localization.prior.filter_prior`, the moves are the kernels
-of :mod:`ergoloc.localization.moves` (each a Metropolis-Hastings step that
-leaves ``pi_n`` invariant, weights untouched), the settings are
+:func:`~ergoloc.localization.prior3.pose_prior` (in SE(3) a translation box
+times a rotation ball), the moves are the kernels of
+:mod:`ergoloc.localization.moves` (each a Metropolis-Hastings step that
+leaves ``pi_n`` invariant, weights untouched; in SE(3) they compose on the
+group), the estimate averages angles on the circle or rotations as
+quaternions (:mod:`ergoloc.localization.estimate`), the settings are
 :class:`~ergoloc.localization.filter_settings.FilterSettings`.
 :meth:`ParticleFilter.update`:
 
@@ -23,14 +26,11 @@ leaves ``pi_n`` invariant, weights untouched), the settings are
 4. **global moves** on their own schedule (:class:`~ergoloc.localization.moves.GlobalMove`):
    the certified global search of the whole history and independence
    sweeps around its modes (in SE(3) a randomized search,
-   :mod:`ergoloc.localization.se3_search`).
-
-In SE(3) the prior is :func:`~ergoloc.localization.prior3.se3_filter_prior`
-(a translation box and a uniform rotation ball, optionally contained), the
-moves compose on the group (:class:`~ergoloc.localization.moves.SE3RandomWalkMove`,
-:class:`~ergoloc.localization.moves.SE3ContactSetMove`) and the estimate
-averages rotations as quaternions
-(:func:`~ergoloc.localization.estimate.se3_estimate`).
+   :mod:`ergoloc.localization.se3_search`);
+5. **change points** in SE(2) (:mod:`~ergoloc.localization.change_point`):
+   when the environment is found to have moved at reading ``k``, the history
+   restarts at ``k`` and the particles are drawn again; until then nothing of
+   it touches the particles or the random stream.
 
 Recommended import::
 
@@ -41,13 +41,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ergoloc.localization.change_point import make_detector, restart_candidates
+from ergoloc.localization.diagnostics import filter_diagnostics
 from ergoloc.localization.estimate import mode_estimate
 from ergoloc.localization.filter_settings import FilterSettings
 from ergoloc.localization.history import MeasurementHistory
 from ergoloc.localization.likelihood import ContactLikelihood, as_readings
 from ergoloc.localization.moves import Move, MoveContext, ParticleState, make_moves, metropolis
-from ergoloc.localization.prior import filter_prior
-from ergoloc.localization.prior3 import se3_filter_prior
+from ergoloc.localization.prior3 import pose_prior
 from ergoloc.localization.resampling import effective_sample_size, systematic_resample
 from ergoloc.validation import check_array, check_generator, check_instance, check_integer
 
@@ -90,35 +91,22 @@ class ParticleFilter:
         self.likelihood = likelihood
         model = likelihood.model
         self.rng = rng
-        self.prior, widths = self._make_prior(prior_lower, prior_upper, search_box,
-                                              prior_max_angle)
+        self.prior, widths = pose_prior(model, likelihood.pose_dim, prior_lower, prior_upper,
+                                        search_box, prior_max_angle, cfg.support_level, rng)
         self.n_particles = int(n_particles)
-        self.jitter_floor = floor = (1e-3 * widths if cfg.jitter_floor is None
-                                     else np.asarray(cfg.jitter_floor))
-        if floor.shape != widths.shape:
-            raise ValueError(f"jitter_floor: must have {widths.size} entries for these poses, "
-                             f"got {floor.size}")
+        self.jitter_floor = floor = cfg.floor_for(widths)
         self._context = MoveContext(self.prior, MeasurementHistory.for_model(
             model, cfg.history_cell, cfg.decorrelation))
         self.moves = make_moves(likelihood, self.prior, cfg, floor)
+        self.detector = make_detector(self.moves, cfg, self.history)
+        #: Readings (indices over the whole run) at which a change point was declared.
+        self.change_points: list[int] = []
         zeros = np.zeros(self.n_particles)
         self.state = ParticleState(self.prior.sample(self.n_particles, rng), zeros,
                                    zeros.copy(), zeros.copy())
-        self._counts = dict(updates=0, resamples=0, collapse_recoveries=0)
+        #: Updates, resamples and collapse recoveries so far (see :meth:`diagnostics`).
+        self.counts = dict(updates=0, resamples=0, collapse_recoveries=0)
         self._n_contacts = 0
-
-    def _make_prior(self, lower, upper, search_box, max_angle):
-        """The group's prior and its widths per pose axis (of the default jitter floor)."""
-        cfg, model = self.settings, self.likelihood.model
-        if self.likelihood.pose_dim == 3:
-            if max_angle is not None:
-                raise ValueError("prior_max_angle: only for SE(3) poses (a 3-D model)")
-            prior = filter_prior(model, lower, upper, search_box, cfg.support_level)
-            return prior, np.r_[prior.upper[:2] - prior.lower[:2], prior.angle_width]
-        prior = se3_filter_prior(model, lower, upper, max_angle, search_box, cfg.support_level,
-                                 rng=self.rng)
-        angle = np.pi if prior.max_angle is None else prior.max_angle
-        return prior, np.r_[prior.upper - prior.lower, np.full(3, angle)]
 
     # ------------------------------------------------------------------ state
     @property
@@ -143,8 +131,13 @@ class ParticleFilter:
 
     @property
     def history(self) -> MeasurementHistory:
-        """The compact reading history."""
+        """The compact reading history of the current segment (since the last change point)."""
         return self._context.history
+
+    @property
+    def segment_start(self) -> int:
+        """Index of the first reading of the current segment (0 before any change point)."""
+        return self.change_points[-1] if self.change_points else 0
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray]:
         """Weighted mean pose (circular mean angle; SE(3): quaternion mean) and covariance,
@@ -177,37 +170,8 @@ class ParticleFilter:
         return move.search_history(self.state, self.history, self.rng)
 
     def diagnostics(self) -> dict:
-        """Filter health, to tell a search failure from a model error.
-
-        Returns
-        -------
-        dict
-            Counts (``updates``, ``n_readings``, ``history_size``,
-            ``resamples``, ``collapse_recoveries``, ``global_moves`` = searches),
-            ``ess``, ``moves`` (per kernel ``proposed``, ``accepted``,
-            ``acceptance``; also flat: ``mh_*``, ``contact_*``, ``recovery_*``,
-            ``global_acceptance``, ``rw_scale``), ``n_invalid`` (non-finite
-            ``L_n``), ``history_ll_estimate`` (mean pose), ``history_ll_best``
-            and ``best_particle``.
-        """
-        theta, _ = self.estimate()
-        stats = {name: move.statistics() for name, move in self.moves.items()}
-        nan = {"proposed": 0, "acceptance": float("nan")}
-        rw = self.moves["random_walk"]
-        return dict(
-            ess=self.ess, n_particles=self.n_particles, **self._counts,
-            n_readings=self.history.n_readings, history_size=len(self.history), moves=stats,
-            mh_proposed=rw.proposed, mh_acceptance=rw.acceptance,
-            mh_last_acceptance=rw.last_acceptance, rw_scale=rw.scale,
-            contact_proposed=stats.get("contact_set", nan)["proposed"],
-            contact_acceptance=stats.get("contact_set", nan)["acceptance"],
-            recovery_acceptance=stats["recovery"]["acceptance"],
-            global_moves=getattr(self.moves.get("global"), "searches", 0),
-            global_acceptance=stats.get("global", nan)["acceptance"],
-            n_invalid=int(np.sum(~np.isfinite(self.state.log_likelihood))),
-            history_ll_estimate=float(self.history_log_likelihood(theta[None])[0]),
-            history_ll_best=float(np.max(self.state.log_likelihood)),
-            best_particle=self.best_particle().tolist())
+        """Filter health (:func:`~ergoloc.localization.diagnostics.filter_diagnostics`)."""
+        return filter_diagnostics(self)
 
     # ----------------------------------------------------------------- update
     def update(self, points, readings) -> None:
@@ -223,7 +187,7 @@ class ParticleFilter:
         y = as_readings(readings, pts.shape[0])
         if pts.shape[0] == 0:
             return
-        self._counts["updates"] += 1
+        self.counts["updates"] += 1
         snapped, new = self.history.add_counted(pts, y)
         if np.any(y):
             self._context.last_contact = snapped[np.flatnonzero(y)[-1]]
@@ -240,23 +204,16 @@ class ParticleFilter:
             if resampled:
                 self._random_walk()
         self._global()
+        self._detect(pts, y, contradicted)
 
     # -------------------------------------------------------------- internals
     def _weight(self, points: np.ndarray, y: np.ndarray) -> bool:
         """Add the readings' log-likelihoods; whether one is at the floor for every particle."""
-        st = self.state
-        log_p = self.likelihood.log_prob(st.particles, points, y)
-        inc_contact, inc_free = np.sum(log_p[:, y], axis=1), np.sum(log_p[:, ~y], axis=1)
-        bad = ~np.isfinite(inc_contact + inc_free)
-        inc_contact[bad] = inc_free[bad] = -np.inf
-        st.ll_contact += inc_contact
-        st.ll_free += inc_free
-        st.log_w += inc_contact + inc_free
+        log_p = self.likelihood.log_prob(self.state.particles, points, y)
+        self.state.assimilate(log_p, y)
         if "global" in self.moves:
             self.moves["global"].track(self.likelihood, points, y)
-        valid = np.where(np.isnan(log_p), -np.inf, log_p)
-        return bool(points.shape[0] and np.any(np.max(valid, axis=0)
-                                               <= self.likelihood.log_floor + 1e-9))
+        return self.likelihood.ruled_out(log_p)
 
     def _target(self, theta: np.ndarray, readings: bool, where=None) -> np.ndarray:
         """Contact or free part of ``L_n``, ``-inf`` outside the prior or where not ``where``."""
@@ -273,7 +230,7 @@ class ParticleFilter:
         if self.ess >= self.settings.resample_threshold * self.n_particles:
             return False
         self.state.take(systematic_resample(self.weights, self.rng))
-        self._counts["resamples"] += 1
+        self.counts["resamples"] += 1
         return True
 
     def _run(self, name: str) -> bool:
@@ -297,32 +254,44 @@ class ParticleFilter:
     def _global(self) -> None:
         """Global moves when their schedule says so (see :class:`GlobalMove`)."""
         move = self.moves.get("global")
-        if move is None:
-            return
-        due = move.due(self._n_contacts, self.history.n_readings,
-                       float(np.max(self.state.log_likelihood)))
-        if due is None or (due == "search" and not move.calibrate(self.state, self._context,
-                                                                  self.rng)):
+        if move is None or not move.ready(self.state, self._context, self._n_contacts, self.rng):
             return
         self._maybe_resample()
         for _ in range(self.settings.global_sweeps):
             self._move(move)
 
+    def _importance(self, theta: np.ndarray, log_m: np.ndarray) -> None:
+        """Replace the particles by candidates drawn from ``exp(log_m)`` (weights ``pi / m``)."""
+        self.state.replace(theta, self._target(theta, True), self._target(theta, False), log_m)
+
+    def _detect(self, points: np.ndarray, y: np.ndarray, contradicted: bool) -> None:
+        """Test for a change point when due, and start a new segment at one."""
+        detector = self.detector
+        if detector is None:
+            return
+        detector.add(points, y)
+        if not detector.due(contradicted):
+            return
+        change = detector.test(self.likelihood, self.state.particles, self.best_particle())
+        if change is None:
+            return
+        self.change_points.append(change.reading)
+        history, last_contact, self._n_contacts = detector.segment(change.reading)
+        self._context = MoveContext(self.prior, history, last_contact)
+        search, recovery = self.moves["global"], self.moves["recovery"]
+        search.restart(self.state, self._context, self._n_contacts)
+        recovery.calibrate(self.state, self._context, self.rng)
+        self._importance(*restart_candidates(search, recovery, self.n_particles, self.rng))
+        self._maybe_resample()
+        self._random_walk()
+
     def _recover(self) -> None:
         """Search the prior and the contact set again (see the module docstring)."""
-        self._counts["collapse_recoveries"] += 1
+        self.counts["collapse_recoveries"] += 1
         st, move = self.state, self.moves["recovery"]
         move.calibrate(st, self._context, self.rng)
         if not np.any(np.isfinite(st.log_w)):
-            theta, log_m = move.candidates(self.n_particles, self.rng)
-            st.particles = theta
-            st.ll_contact = self._target(theta, True)
-            st.ll_free = self._target(theta, False)
-            with np.errstate(invalid="ignore"):
-                log_iw = st.log_likelihood - log_m
-            log_iw[~np.isfinite(log_iw)] = -np.inf
-            st.log_w = (log_iw - np.max(log_iw) if np.any(np.isfinite(log_iw))
-                        else np.zeros(self.n_particles))
+            self._importance(*move.candidates(self.n_particles, self.rng))
         else:
             st.log_w -= np.max(st.log_w)
             self._maybe_resample()

@@ -24,9 +24,12 @@ angle ``a`` has mass ``(a - sin a) / pi``, so the prior's log density is
 ``-log(box volume) - log((a - sin a) / pi) - log(f)``, ``f`` the share of
 the box and ball kept by the containment (estimated from draws).
 
+:func:`pose_prior` gives the particle filter the prior of its model's group,
+SE(2) (:func:`~ergoloc.localization.prior.filter_prior`) or SE(3).
+
 Recommended import::
 
-    from ergoloc.localization.prior3 import SE3Prior, se3_filter_prior
+    from ergoloc.localization.prior3 import SE3Prior, pose_prior, se3_filter_prior
 """
 
 from __future__ import annotations
@@ -35,7 +38,12 @@ import numpy as np
 
 from ergoloc.localization.backends import compiled, use_compiled
 from ergoloc.localization.measurement import model_cell
-from ergoloc.localization.prior import environment_support, inside_share
+from ergoloc.localization.prior import (
+    BoxPrior,
+    environment_support,
+    filter_prior,
+    inside_share,
+)
 from ergoloc.validation import (
     check_array,
     check_box,
@@ -232,3 +240,41 @@ def se3_filter_prior(model, prior_lower, prior_upper, max_angle: float | None = 
     return SE3Prior(prior_lower, prior_upper, max_angle, support=points, weights=weights,
                     centre=model.centre, search_lower=lo, search_upper=hi,
                     margin=model_cell(model), rng=rng)
+
+
+def pose_prior(model, pose_dim: int, prior_lower, prior_upper, search_box=None,
+               max_angle: float | None = None, support_level: float = 0.5,
+               rng: np.random.Generator | None = None) -> tuple[BoxPrior | SE3Prior, np.ndarray]:
+    """The particle filter's prior in its group, and the widths of its pose axes.
+
+    Parameters
+    ----------
+    model : object
+        The frozen model.
+    pose_dim : int
+        3 for SE(2) poses (:func:`~ergoloc.localization.prior.filter_prior`), 6 for
+        SE(3) poses (:func:`se3_filter_prior`).
+    prior_lower, prior_upper, search_box, support_level :
+        As in those functions.
+    max_angle : float, optional
+        SE(3) only, as in :class:`SE3Prior`.
+    rng : numpy.random.Generator, optional
+        SE(3) only, as in :func:`se3_filter_prior`.
+
+    Returns
+    -------
+    prior : BoxPrior or SE3Prior
+    widths : ndarray, shape (pose_dim,)
+        The prior's extent per pose axis: the box's sides and the angle range
+        in SE(2); the translation box's sides and the largest rotation angle
+        (for each rotation-vector axis) in SE(3).
+    """
+    if pose_dim == 3:
+        if max_angle is not None:
+            raise ValueError("prior_max_angle: only for SE(3) poses (a 3-D model)")
+        prior = filter_prior(model, prior_lower, prior_upper, search_box, support_level)
+        return prior, np.r_[prior.upper[:2] - prior.lower[:2], prior.angle_width]
+    prior = se3_filter_prior(model, prior_lower, prior_upper, max_angle, search_box,
+                             support_level, rng=rng)
+    angle = np.pi if prior.max_angle is None else prior.max_angle
+    return prior, np.r_[prior.upper - prior.lower, np.full(3, angle)]
