@@ -9,9 +9,9 @@ from ergoloc.localization.change_point import ChangeDetector
 from ergoloc.localization.filter_settings import FilterSettings
 from ergoloc.localization.likelihood import ContactLikelihood
 from ergoloc.localization.particle_filter import ParticleFilter
-from ergoloc.localization.synthetic import SmoothDiscsModel
+from ergoloc.localization.synthetic import SmoothDiscsModel, sweep_path, true_readings
 from ergoloc.models import GridModel
-from ergoloc.world.transform import inverse, wrap_angle
+from ergoloc.world.transform import wrap_angle
 
 LOWER, UPPER = [0.0, 0.0, -np.pi], [1.2, 1.2, np.pi]
 BEFORE = np.array([0.55, 0.6, 0.4])
@@ -25,23 +25,17 @@ def model():
     return GridModel.from_estimator(discs, [0, 0], [1, 1], (32, 32))
 
 
-def path(n, dt=0.05):
-    t = np.arange(n) * dt
-    return np.column_stack([0.6 + 0.57 * np.sin(0.9 * t + 0.3),
-                            0.6 + 0.57 * np.sin(1.23 * t + 1.1)])
-
-
-def readings(model, theta, points):
-    return (model.contact_likelihood(inverse(theta, points, model.centre)) > 0.5).astype(int)
+def path(n):
+    return sweep_path(n, centre=(0.6, 0.6), amplitude=(0.57, 0.57))
 
 
 def run(model, n, jump=None, batch=4, **settings):
     """A filter fed ``n`` readings along the path, the world at BEFORE then (from reading
     ``jump``) at AFTER."""
     x = path(n)
-    y = readings(model, BEFORE, x)
+    y = true_readings(model, BEFORE, x)
     if jump is not None:
-        y[jump:] = readings(model, AFTER, x[jump:])
+        y[jump:] = true_readings(model, AFTER, x[jump:])
     pf = ParticleFilter(ContactLikelihood(model, false_positive=0.01, false_negative=0.05),
                         LOWER, UPPER, 300, rng=np.random.default_rng(7), **settings)
     for k in range(0, n, batch):
@@ -85,7 +79,7 @@ def test_detector_timing_and_restart(model):
                          decorrelation=None)
     assert det.threshold == pytest.approx(-math.log(1e-8))
     x = path(400)
-    y = np.r_[readings(model, BEFORE, x[:250]), readings(model, AFTER, x[250:])]
+    y = np.r_[true_readings(model, BEFORE, x[:250]), true_readings(model, AFTER, x[250:])]
     det.add(x[:10], y[:10])
     assert not det.due(False) and not det.due(True)
     det.add(x[10:20], y[10:20])

@@ -12,7 +12,7 @@ from ergoloc.localization.resampling import (
     normalize_log_weights,
     systematic_resample,
 )
-from ergoloc.localization.synthetic import SmoothDiscsModel
+from ergoloc.localization.synthetic import SmoothDiscsModel, sweep_path, true_readings
 from ergoloc.world.transform import apply, inverse, wrap_angle
 
 LOWER, UPPER = [0.0, 0.0, -np.pi], [1.2, 1.0, np.pi]
@@ -24,21 +24,11 @@ def model():
     return SmoothDiscsModel([[0.3, 0.35], [0.68, 0.62]], [0.16, 0.1], 0.01, shape=(32, 32))
 
 
-def trajectory(n, dt=0.05):
-    t = np.arange(n) * dt
-    return np.column_stack([0.6 + 0.57 * np.sin(0.9 * t + 0.3),
-                            0.5 + 0.47 * np.sin(1.23 * t + 1.1)])
-
-
-def readings_at(model, theta, points):
-    return (model.contact_likelihood(inverse(theta, points, model.centre)) > 0.5).astype(int)
-
-
 def run_filter(model, seed, n_steps, n_particles=1000, batch=2, **kwargs):
     pf = ParticleFilter(ContactLikelihood(model), LOWER, UPPER, n_particles,
                         rng=np.random.default_rng(seed), **kwargs)
-    x = trajectory(n_steps)
-    y = readings_at(model, THETA, x)
+    x = sweep_path(n_steps)
+    y = true_readings(model, THETA, x)
     for k in range(0, n_steps, batch):
         pf.update(x[k:k + batch], y[k:k + batch])
     return pf
@@ -210,8 +200,8 @@ def test_cached_history_likelihood_matches_recomputation(model):
                     decorrelation=None)
     h = pf.history
     assert h.n_readings == 300
-    x = trajectory(300)
-    raw = pf.likelihood.log_likelihood(pf.particles, x, readings_at(model, THETA, x))
+    x = sweep_path(300)
+    raw = pf.likelihood.log_likelihood(pf.particles, x, true_readings(model, THETA, x))
     np.testing.assert_allclose(pf.history_log_likelihood(pf.particles), raw, rtol=1e-9)
     assert pf.diagnostics()["history_ll_best"] == pytest.approx(np.max(raw), rel=1e-9)
     contacts = pf.history_log_likelihood(pf.particles, readings=True)

@@ -16,9 +16,13 @@ gradient outside its domain and carries the p grid ``values`` (image
 convention, cell centres) used by contact-set proposals.  Discs of unequal
 radii make the pose, including the angle, identifiable.
 
+:func:`sweep_path` and :func:`true_readings` script a run against such a
+model: a sensing path that covers the search space and the noise-free
+readings along it of the model moved by a pose.
+
 Recommended import::
 
-    from ergoloc.localization.synthetic import SmoothDiscsModel
+    from ergoloc.localization.synthetic import SmoothDiscsModel, sweep_path, true_readings
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import numpy as np
 
 from ergoloc.grids import as_box, grid_points
 from ergoloc.validation import check_positive
+from ergoloc.world.transform import inverse
 
 
 class SmoothDiscsModel:
@@ -81,3 +86,18 @@ class SmoothDiscsModel:
             others = np.prod(np.delete(1.0 - sig, k, axis=1), axis=1)
             grad += (sig[:, k] * (1.0 - sig[:, k]) * others)[:, None] * dz[:, k]
         return np.where(inside[:, None], grad, 0.0)
+
+
+def sweep_path(n: int, centre=(0.6, 0.5), amplitude=(0.57, 0.47), phase=(0.3, 1.1),
+               dt: float = 0.05) -> np.ndarray:
+    """The Lissajous path ``centre + amplitude * sin((0.9, 1.23) t + phase)`` at
+    ``t = 0, dt, ..., (n - 1) dt``, shape (n, 2)."""
+    t = np.arange(n) * dt
+    return np.column_stack([centre[0] + amplitude[0] * np.sin(0.9 * t + phase[0]),
+                            centre[1] + amplitude[1] * np.sin(1.23 * t + phase[1])])
+
+
+def true_readings(model, theta, points) -> np.ndarray:
+    """Noise-free readings at search-space ``points`` (N, 2) of ``model`` moved by the SE(2)
+    pose ``theta``: 1 where its contact probability exceeds 0.5, shape (N,)."""
+    return (model.contact_likelihood(inverse(theta, points, model.centre)) > 0.5).astype(int)
