@@ -55,6 +55,14 @@ def stage_robot(name: str, **sections):
     return make_robot(scenario_from_dict(data, "x.toml"), "explore", *rngs)
 
 
+def moving_stage_robot(name: str):
+    """The stage 2 robot of a bundled scenario whose world moves during the check's steps."""
+    data = load_scenario(name).model_dump()
+    data["localize"]["moves"] = [{"at": 0.1, "theta": [0.7, 0.5, 2.0]}]
+    rngs = [np.random.default_rng(i) for i in range(3)]
+    return make_robot(scenario_from_dict(data, "x.toml"), "localize", *rngs)
+
+
 BACKENDS = {
     "kinematic 2-D": lambda: kinematic(),
     "kinematic 3-D": lambda: kinematic("paper-3d"),
@@ -67,6 +75,8 @@ BACKENDS = {
     "mujoco with a tracker outage":
         lambda: mujoco_robot(tracker_outages=[[0.1, 0.3]], pose_timeout=0.1),
     "mujoco stage, escaping and gated": lambda: stage_robot("sphero-experiment"),
+    "kinematic stage 2, a world that moves": lambda: moving_stage_robot("paper-2d"),
+    "mujoco stage 2, a world that moves": lambda: moving_stage_robot("sphero-experiment"),
     "sphero stand-in": lambda: stand_in("sphero"),
     "ros stand-in": lambda: stand_in("ros"),
     "sphero stand-in, escaping": lambda: EscapingRobot(stand_in("sphero"), u_max=1.0),

@@ -28,7 +28,8 @@ readings per distance travelled instead of per unit of time.
 
 In stage 1 the robot works in the model frame P among the objects as given;
 in stage 2 in the search space W among the objects moved by the true
-``localize.theta``.
+``localize.theta``, which the simulated backends move again at the times of
+``[[localize.moves]]``.
 
 Recommended import::
 
@@ -45,6 +46,7 @@ from ergoloc.experiments.scenario import Scenario
 from ergoloc.names import HARDWARE_BACKENDS
 from ergoloc.world.escape import EscapingRobot
 from ergoloc.world.faults import DropoutRobot
+from ergoloc.world.transform import inverse, relative_motion
 from ergoloc.world.travel_gate import TravelGatedRobot
 
 #: The optional extra and the module a backend needs.
@@ -145,8 +147,11 @@ def _backend_robot(scenario: Scenario, stage: str, sensor_rng: np.random.Generat
     if backend == "mujoco":
         from ergoloc.world.physics.mujoco_robot import MujocoRobot
 
+        moves = ([(m.at, relative_motion(scenario.localize.theta, m.theta))
+                  for m in scenario.localize.moves] if stage == "localize" else [])
         return MujocoRobot(environment.outlines(), lower, upper, x0, rng=robot_rng,
-                           tracker_outages=scenario.faults.tracker_outages, **common, **options)
+                           tracker_outages=scenario.faults.tracker_outages, moves=moves,
+                           **common, **options)
     common["geofence"] = (lower, upper)
     if dry_run:
         from ergoloc.world.hardware.fakes import dry_run_robot
@@ -199,27 +204,38 @@ def physics_record(robot, environment) -> dict | None:
     robot : Robot
         After the run.
     environment : Environment or MovedEnvironment
-        The objects of the stage.
+        The objects of the stage at its start; in a world that moved during
+        the run, the log's ``objects_pose`` tells where they were at each
+        sample.
 
     Returns
     -------
     dict or None
         None for a robot without physics (no ``scene`` in its
         :meth:`~ergoloc.world.robot.Robot.run_record`); else ``scene``,
-        ``qpos`` (k, nq) and ``readings`` (k,) per sensor sample, and
-        ``min_clearance``: the smallest distance between the robot's true
-        surface and an object over the samples (negative: penetration), in
-        domain units.
+        ``qpos`` (k, nq), ``objects_pose`` (k, 3) and ``readings`` (k,) per
+        sensor sample, and ``min_clearance``: the smallest distance between
+        the robot's true surface and an object (where it was then) over the
+        samples (negative: penetration), in domain units.
     """
     record = robot.run_record()
     if record.scene is None:
         return None
     log = record.log
-    true = log["true_position"]
+    true, poses = log["true_position"], log["objects_pose"]
     margin = robot.description.contact_margin
-    clearance = float(np.min(environment.signed_distance(true))) - margin if len(true) else None
-    return {"scene": record.scene, "qpos": log["qpos"], "readings": log["reading"],
-            "min_clearance": clearance}
+    clearance = (min(_clearance(environment, true[np.all(poses == pose, axis=1)], pose)
+                     for pose in np.unique(poses, axis=0)) - margin if len(true) else None)
+    return {"scene": record.scene, "qpos": log["qpos"], "objects_pose": poses,
+            "readings": log["reading"], "min_clearance": clearance}
+
+
+def _clearance(environment, points: np.ndarray, motion: np.ndarray) -> float:
+    """Smallest signed distance from ``points`` to the objects moved by the rigid motion
+    ``motion = (t_x, t_y, phi)`` about the origin."""
+    if np.any(motion):
+        points = inverse(motion, points, np.zeros(2))
+    return float(np.min(environment.signed_distance(points)))
 
 
 def write_physics_animation(record: dict | None, path) -> None:
@@ -234,6 +250,7 @@ def write_physics_animation(record: dict | None, path) -> None:
 
     stride = max(1, -(-len(record["qpos"]) // PHYSICS_FRAMES))
     render_animation(record["scene"], record["qpos"], path, readings=record["readings"],
+                     objects_pose=record["objects_pose"],
                      stride=stride)
 
 

@@ -68,6 +68,7 @@ from ergoloc.validation import (
     check_array,
     check_box,
     check_choice,
+    check_event_times,
     check_integer,
     check_positive,
     check_positive_array,
@@ -506,6 +507,28 @@ DEFAULT_EID_PERIOD = {2: 0.5, 3: 1.0}
 one update costs tens of times a planar one; docs/design-notes.md)."""
 
 
+class MoveSpec(_Table):
+    """A ``[[localize.moves]]`` entry: the world moves to a new pose during stage 2 (2-D
+    only)."""
+
+    at: float
+    """Seconds since the start of stage 2, in (0, duration), later than the previous move."""
+    theta: list[float]
+    """The new transform [t_x, t_y, phi], like ``localize.theta``: inside the prior box, and
+    it keeps every object in W."""
+
+
+def _check_pose_in_prior(name: str, theta, lower, upper) -> None:
+    """``theta`` inside the prior box, the angle modulo 2 pi."""
+    tx, ty, phi = theta
+    # The angle is periodic: some phi + 2 pi k must fall in [lo_phi, hi_phi].
+    phi_k = phi + 2.0 * math.pi * math.ceil((lower[2] - phi) / (2.0 * math.pi) - 1e-12)
+    if not (lower[0] <= tx <= upper[0] and lower[1] <= ty <= upper[1]
+            and phi_k <= upper[2] + 1e-12):
+        raise ValueError(f"{name}: must lie inside the prior box {lower} - {upper} (the angle "
+                         f"modulo 2 pi), got {theta}")
+
+
 class LocalizeConfig(_Table):
     """``[localize]``: stage 2 (localization of the moved environment), in the domain's
     dimension: SE(2) motions of a planar domain, SE(3) motions of a spatial one."""
@@ -549,6 +572,11 @@ class LocalizeConfig(_Table):
     uniform_weight: float = Field(default=DEFAULT_LOCALIZE_UNIFORM_WEIGHT, ge=0, le=1)
     """Stage 2 exploration floor: weight of the uniform density mixed with the normalized
     information density, in [0, 1]; 0 is the paper's pure EID target."""
+    moves: list[MoveSpec] = Field(default_factory=list)
+    """The world moves during the run (``[[localize.moves]]``; a 2-D domain and a simulated
+    backend only, a real world is moved by hand): at each entry's ``at`` the objects jump to
+    its ``theta``; the errors are then measured against the newest pose.  Default none: the
+    world stays at ``theta``."""
     filter: dict[str, Any] = Field(default_factory=dict, json_schema_extra=_filter_table_schema)
     """Particle filter settings: the fields of ``FilterSettings`` (unknown keys are refused
     when the file is loaded)."""
@@ -561,6 +589,22 @@ class LocalizeConfig(_Table):
         except (TypeError, ValueError) as err:
             raise ValueError(str(err)) from None
         return value
+
+    def poses(self) -> list[tuple[float, list[float]]]:
+        """The true pose over time: ``(0, theta)``, then ``(at, theta)`` of every move."""
+        return [(0.0, self.theta), *((m.at, m.theta) for m in self.moves)]
+
+    @property
+    def final_theta(self) -> list[float]:
+        """The true pose at the end of the run: after the last move, else ``theta``."""
+        return self.poses()[-1][1]
+
+    def theta_at(self, t) -> np.ndarray:
+        """The true pose at times ``t`` (s), shape ``t.shape + (q,)`` (``q`` the length of
+        ``theta``); a move counts from its ``at`` on."""
+        starts = np.array([at for at, _ in self.poses()])
+        thetas = np.array([theta for _, theta in self.poses()], dtype=float)
+        return thetas[np.searchsorted(starts, np.asarray(t, dtype=float), side="right") - 1]
 
     def filter_settings(self) -> FilterSettings:
         """The particle filter's settings of ``[localize.filter]`` (defaults elsewhere)."""
@@ -587,15 +631,16 @@ class LocalizeConfig(_Table):
         _check_box("prior_lower", "prior_upper", self.prior_lower, self.prior_upper, 3)
         if self.prior_max_angle is not None:
             raise ValueError("prior_max_angle: only for a 3-D domain (SE(3) motions)")
-        lo, hi = self.prior_lower, self.prior_upper
-        tx, ty, phi = self.theta
-        # The angle is periodic: some phi + 2 pi k must fall in [lo_phi, hi_phi].
-        phi_k = phi + 2.0 * math.pi * math.ceil((lo[2] - phi) / (2.0 * math.pi) - 1e-12)
-        if not (lo[0] <= tx <= hi[0] and lo[1] <= ty <= hi[1] and phi_k <= hi[2] + 1e-12):
-            raise ValueError(f"theta: must lie inside the prior box {lo} - {hi} (the angle "
-                             f"modulo 2 pi), got {self.theta}")
+        _check_pose_in_prior("theta", self.theta, self.prior_lower, self.prior_upper)
+        check_event_times("moves", [m.at for m in self.moves], self.duration, ".at")
+        for i, move in enumerate(self.moves):
+            _check_length(f"moves[{i}].theta", move.theta, 3)
+            _check_pose_in_prior(f"moves[{i}].theta", move.theta, self.prior_lower,
+                                 self.prior_upper)
 
     def _check_spatial(self) -> None:
+        if self.moves:
+            raise ValueError("moves: only for a 2-D domain (SE(2) motions), the domain is 3-D")
         _check_length("theta", self.theta, 6)
         _check_box("search_lower", "search_upper", self.search_lower, self.search_upper, 3)
         _check_box("prior_lower", "prior_upper", self.prior_lower, self.prior_upper, 3)
@@ -731,15 +776,23 @@ class Scenario(_Table):
 
     def _check_localize(self, env: Environment) -> None:
         loc = self.localize
-        moved = MovedEnvironment(env, loc.theta, self.domain.centre)
-        for i in range(len(moved)):
-            lo, hi = moved.shape_bounds(i)
-            if not _box_inside(lo, hi, loc.search_lower, loc.search_upper):
-                raise ValueError(f"localize.theta: moves objects[{i}] out of the search space "
-                                 f"{loc.search_lower} - {loc.search_upper} (moved bounding box "
-                                 f"{_fmt(lo)} - {_fmt(hi)})")
-        _check_start("localize.x0", loc.x0, loc.search_lower, loc.search_upper, moved,
-                     "the search space")
+        for name, theta in (("localize.theta", loc.theta),
+                            *((f"localize.moves[{i}].theta", m.theta)
+                              for i, m in enumerate(loc.moves))):
+            moved = MovedEnvironment(env, theta, self.domain.centre)
+            for i in range(len(moved)):
+                lo, hi = moved.shape_bounds(i)
+                if not _box_inside(lo, hi, loc.search_lower, loc.search_upper):
+                    raise ValueError(f"{name}: moves objects[{i}] out of the search space "
+                                     f"{loc.search_lower} - {loc.search_upper} (moved bounding "
+                                     f"box {_fmt(lo)} - {_fmt(hi)})")
+        _check_start("localize.x0", loc.x0, loc.search_lower, loc.search_upper,
+                     MovedEnvironment(env, loc.theta, self.domain.centre), "the search space")
+        backend = self.robot.backend
+        if loc.moves and backend not in SIMULATED_BACKENDS:
+            raise ValueError(f"localize.moves: the world can be moved only in simulation "
+                             f"(robot.backend = {' or '.join(map(repr, SIMULATED_BACKENDS))}), "
+                             f"got robot.backend = {backend!r}")
 
     # --- access -------------------------------------------------------------------------------
     @property
@@ -764,10 +817,16 @@ class Scenario(_Table):
         """The contact sensor of ``[sensor]``."""
         return self.sensor.build()
 
-    def moved_environment(self) -> MovedEnvironment:
-        """The environment moved by the true ``localize.theta`` (queried in W)."""
+    def moved_environment(self, theta=None) -> MovedEnvironment:
+        """The environment moved by ``theta`` (default the true ``localize.theta``; queried
+        in W)."""
         loc = self.require_localize()
-        return MovedEnvironment(self.environment(), loc.theta, self.domain.centre)
+        return MovedEnvironment(self.environment(), loc.theta if theta is None else theta,
+                                self.domain.centre)
+
+    def world_moves(self) -> list[tuple[float, MovedEnvironment]]:
+        """``(at, environment moved to that move's pose)`` of every ``[[localize.moves]]``."""
+        return [(m.at, self.moved_environment(m.theta)) for m in self.require_localize().moves]
 
     def dynamics(self) -> ControlAffine:
         """The robot model of ``[robot]`` in the domain's dimension."""
@@ -787,8 +846,9 @@ class Scenario(_Table):
             Sensor-noise generator.
         """
         environment, lower, upper, x0 = self.stage_world(stage)
+        moves = self.world_moves() if stage == "localize" else []
         return KinematicRobot(self.dynamics(), environment, self.contact_sensor(), lower, upper,
-                              x0, rng=rng)
+                              x0, rng=rng, moves=moves)
 
     def stage_world(self, stage: str) -> tuple[Environment | MovedEnvironment, list[float],
                                                list[float], list[float]]:
@@ -834,7 +894,8 @@ class Scenario(_Table):
         Raises
         ------
         ValueError
-            Naming the field of a bad value (``duration``, ``particles``,
+            Naming the field of a bad value (``duration``, also when it
+            ends before the last of ``localize.moves``, ``particles``,
             ``learner``); a :class:`ScenarioError` for a localization
             setting of a scenario without ``[localize]``.
         """
@@ -846,6 +907,10 @@ class Scenario(_Table):
             explore["learner_options"] = self.learner_defaults(explore["learner"])
         if localize_duration is not None:
             localize["duration"] = check_positive("duration", localize_duration)
+            moves = self.require_localize().moves
+            if moves and localize["duration"] <= moves[-1].at:
+                raise ValueError(f"duration: must be > {moves[-1].at:g} s, the time of the "
+                                 f"last of localize.moves, got {localize_duration}")
         if particles is not None:
             localize["particles"] = check_integer("particles", particles, 2)
         update = {}

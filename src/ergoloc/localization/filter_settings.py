@@ -16,6 +16,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ergoloc.validation import (
     check_integer,
     check_interval,
@@ -82,6 +84,16 @@ class FilterSettings:
         ``ParticleFilter.mode_estimate``, the mean of the heaviest mode
         (:func:`~ergoloc.localization.estimate.mode_estimate`); default (0.05, 0.1),
         the global search's mode separation.
+    change_rate : float
+        Prior probability per reading that the environment moves, in [0, 1);
+        a change point is declared when the windowed likelihood-ratio test
+        gains more than ``-ln change_rate`` nats
+        (:mod:`~ergoloc.localization.change_point`, needs the global search;
+        SE(2) poses only); 0 never tests; default 1e-4.
+    change_window : int
+        Latest readings of the test window (>= 1); default 400.
+    change_period : int
+        Readings between tests (>= 1); default 100.
     """
 
     resample_threshold: float = 0.5
@@ -101,15 +113,20 @@ class FilterSettings:
     global_std: tuple[float, float] = (0.01, math.radians(1.0))
     global_prior_share: float = 0.1
     estimate_window: tuple[float, float] = (0.05, 0.1)
+    change_rate: float = 1e-4
+    change_window: int = 400
+    change_period: int = 100
 
     def __post_init__(self):
         check_interval("resample_threshold", self.resample_threshold, 0.0, 1.0, closed="right")
         check_interval("proposal_fraction", self.proposal_fraction, 0.0, 1.0, closed="both")
         check_interval("support_level", self.support_level, 0.0, 1.0, closed="right")
         check_interval("global_prior_share", self.global_prior_share, 0.0, 0.999, closed="both")
+        check_interval("change_rate", self.change_rate, 0.0, 1.0)
         for name in ("mh_steps", "global_sweeps"):
             check_integer(name, getattr(self, name), 0)
-        for name in ("mh_budget", "global_first", "global_period"):
+        for name in ("mh_budget", "global_first", "global_period", "change_window",
+                     "change_period"):
             check_integer(name, getattr(self, name), 1)
         for name in ("jitter_scale", "global_margin"):
             check_positive(name, getattr(self, name))
@@ -123,6 +140,16 @@ class FilterSettings:
         check_positive_array("global_resolution", self.global_resolution, (2,))
         check_positive_array("global_std", self.global_std, (2,))
         check_positive_array("estimate_window", self.estimate_window, (2,))
+
+    def floor_for(self, widths: np.ndarray) -> np.ndarray:
+        """The random walk's floor for a prior of ``widths`` per pose axis:
+        ``jitter_floor``, or 1e-3 of ``widths``; raises naming ``jitter_floor`` when its
+        length is not that of ``widths``."""
+        floor = 1e-3 * widths if self.jitter_floor is None else np.asarray(self.jitter_floor)
+        if floor.shape != widths.shape:
+            raise ValueError(f"jitter_floor: must have {widths.size} entries for these poses, "
+                             f"got {floor.size}")
+        return floor
 
     @classmethod
     def from_mapping(cls, values: dict) -> FilterSettings:

@@ -115,6 +115,12 @@ class ContactLikelihood:
         """``log(eps)``: the log-probability of a reading the pose rules out."""
         return float(np.log(self.eps))
 
+    def ruled_out(self, log_p: np.ndarray) -> bool:
+        """Whether a reading is ruled out by every pose: its column of ``log_p``
+        (:meth:`log_prob`, shape (P, N)) at :attr:`log_floor` (or NaN) throughout."""
+        valid = np.where(np.isnan(log_p), -np.inf, log_p)
+        return bool(log_p.shape[1] and np.any(np.max(valid, axis=0) <= self.log_floor + 1e-9))
+
     def _blocks(self, n_theta: int, n_points: int):
         """Yield (theta slice, point slice) pairs covering all pairs in bounded blocks."""
         rows = max(1, self.max_block // max(n_points, 1))

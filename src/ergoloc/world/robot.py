@@ -170,9 +170,10 @@ class RunRecord:
         (k, v), ``reading`` (k,) and ``command_velocity`` (k, v) on the
         MuJoCo and hardware robots; the physics' ground truth
         ``true_position`` (k, v), ``contact`` (k,), ``contact_object`` (k,)
-        (-1 none, -2 wall) and ``qpos`` (k, nq) on the MuJoCo robot, with
-        its events (``detection_t``, ``bump_*``); ``pose_age`` (k,) on the
-        hardware.  A wrapper that passes on only some samples adds
+        (-1 none, -2 wall), ``qpos`` (k, nq) and ``objects_pose`` (k, 3)
+        (the objects' rigid motion in a world that moves) on the MuJoCo
+        robot, with its events (``detection_t``, ``bump_*``); ``pose_age``
+        (k,) on the hardware.  A wrapper that passes on only some samples adds
         ``reported`` (k,) bool.  Positions are in domain units.
     scene : object or None
         The physics scene the ``qpos`` rows belong to (the MuJoCo robot's
