@@ -238,3 +238,24 @@ def test_incumbents_prune_and_never_lose_the_optimum(model):
     again = search.search(x, y, incumbents=poor)
     assert again.log_likelihood == plain.log_likelihood
     np.testing.assert_array_equal(again.theta, plain.theta)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_screening_search_bounds_the_optimum_within_its_slack(model, seed):
+    rng = np.random.default_rng(seed)
+    x, y = readings(model, THETA, 60, rng)
+    lik = ContactLikelihood(model, false_positive=0.01, false_negative=0.05)
+    prior = BoxPrior([0.35, 0.3, -np.pi], [0.75, 0.7, np.pi])
+    search = GlobalSearch(lik, prior, resolution=(0.02, math.radians(4.0)), epsilon=0.0)
+    grid = search.grid_poses(x)
+    brute = lik.log_likelihood(grid[prior.contains(grid)], x, y).max()
+    exact = search.search(x, y, incumbents=THETA[None])
+    for slack in (2.0, 5.0):
+        screen = search.search(x, y, incumbents=THETA[None], epsilon=slack)
+        assert screen.certified and screen.bound_gap <= slack
+        # No leaf beats the screen's best (the truth, here) by more than its slack, and
+        # fewer nodes settle that than the optimum.
+        assert brute <= screen.log_likelihood + slack + 1e-9
+        assert screen.nodes < exact.nodes
+    with pytest.raises(ValueError, match="^epsilon:"):
+        search.search(x, y, epsilon=-1.0)

@@ -20,7 +20,12 @@ online (Adams and MacKay, 2007, truncated to the most probable run length):
   1976); a change is declared when it exceeds the prior log-odds against
   a change at a given reading, ``-ln h`` nats.  Without a change the gap
   only measures how much better a pose fitted to ``R`` alone explains ``R``,
-  a few nats.
+  a few nats.  The test runs in two passes: a screening search whose
+  certificate slack is half the threshold, which prunes every node that
+  cannot beat the best particle by that much and so stops early; only when
+  its optimum comes within half the threshold of a change (or it is not
+  certified) does the certified search to ``epsilon`` decide.  A window
+  without a change is settled by the screen alone.
 - **Time.**  The generalized likelihood ratio is maximized over the change
   time as well, on :data:`CANDIDATES` evenly spaced readings ``k`` of the
   window: ``L_{<k}(theta_old) + max_theta L_{>=k}(theta)``, ``theta_old``
@@ -68,6 +73,8 @@ from ergoloc.validation import check_integer, check_interval
 TIME_SLACK = 1.0
 #: Candidate change times per window for the likelihood ratio's maximum over the time.
 CANDIDATES = 8
+#: Slack of the screening search, as a share of the threshold ``-ln h``.
+SCREEN = 0.5
 
 
 @dataclass(frozen=True)
@@ -179,8 +186,14 @@ class ChangeDetector:
         h = self.window_history()
         ll = likelihood.log_likelihood(particles, h.points, h.readings, h.counts)
         best = int(np.argmax(ll))
+        screen = self.search.search(h.points, h.readings, h.counts,
+                                    incumbents=particles[best][None],
+                                    epsilon=SCREEN * self.threshold)
+        self.last_gap = gap = screen.polished_log_likelihood - float(ll[best])
+        if screen.certified and gap <= (1.0 - SCREEN) * self.threshold:
+            return None
         result = self.search.search(h.points, h.readings, h.counts,
-                                    incumbents=particles[best][None])
+                                    incumbents=np.stack([particles[best], screen.theta]))
         self.last_gap = gap = result.polished_log_likelihood - float(ll[best])
         if gap <= self.threshold:
             return None

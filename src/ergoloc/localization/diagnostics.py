@@ -33,7 +33,8 @@ def filter_diagnostics(pf) -> dict:
         ``global_acceptance``, ``rw_scale``), ``n_invalid`` (non-finite
         ``L_n``), ``history_ll_estimate`` (mean pose), ``history_ll_best``,
         ``best_particle``, ``change_points`` (reading indices),
-        ``change_tests`` and ``change_gap`` (of the latest test, nats).
+        ``change_tests`` and ``change_gap`` (of the latest test, nats; the
+        screening search's when the screen settled the test).
     """
     theta, _ = pf.estimate()
     stats = {name: move.statistics() for name, move in pf.moves.items()}

@@ -299,7 +299,8 @@ class GlobalSearch:
         return np.concatenate([ang, tr]).astype(np.intp)
 
     # ----------------------------------------------------------------- search
-    def search(self, points, readings, counts=None, incumbents=None) -> SearchResult:
+    def search(self, points, readings, counts=None, incumbents=None,
+               epsilon: float | None = None) -> SearchResult:
         """Best pose of the prior box for a reading history.
 
         Parameters
@@ -315,7 +316,13 @@ class GlobalSearch:
             support starts as the best pose, so that every node it beats is
             pruned at once.  The result is then the best of the incumbents and
             the leaves, certified against both.
+        epsilon : float, optional
+            Certificate slack of this search (>= 0), default the constructor's.
+            A large one answers "can any pose beat the incumbents by more than
+            ``epsilon``?" at a fraction of the cost: when the result is
+            certified, no leaf does.
         """
+        eps = self.epsilon if epsilon is None else check_non_negative("epsilon", epsilon)
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 1:
             raise ValueError(f"points: must have shape (N, 2) with N >= 1, got {pts.shape}")
@@ -333,13 +340,13 @@ class GlobalSearch:
         if incumbents is not None:
             self._score_poses(state, np.asarray(incumbents, dtype=float).reshape(-1, 3),
                               pts, y, c)
-        state.push(roots, self._bounds(roots, g, xbar, v, radius, y, c), self.epsilon)
+        state.push(roots, self._bounds(roots, g, xbar, v, radius, y, c), eps)
         r_max = float(radius.max())
-        while state.open_bound.size and state.open_bound.max() > state.best + self.epsilon:
+        while state.open_bound.size and state.open_bound.max() > state.best + eps:
             if state.nodes >= self.max_nodes:
                 break
             # Pop more at once from a large open set: each pop costs a pass over it.
-            nodes = state.pop(max(self.batch, state.open_bound.size // 8), self.epsilon)
+            nodes = state.pop(max(self.batch, state.open_bound.size // 8), eps)
             leaf = (nodes[:, 0] == 0) & (nodes[:, 1] == 0)
             self._score_leaves(state, nodes[leaf], g, xbar, pts, y, c)
             nodes = nodes[~leaf]
@@ -349,8 +356,8 @@ class GlobalSearch:
             dphi = g["dphi"] * 2.0 ** nodes[:, 1]
             split_angle = (nodes[:, 1] > 0) & ((r_max * dphi >= w) | (nodes[:, 0] == 0))
             kids = self._children(nodes, split_angle)
-            state.push(kids, self._bounds(kids, g, xbar, v, radius, y, c), self.epsilon)
-        return self._result(state, pts, y, c)
+            state.push(kids, self._bounds(kids, g, xbar, v, radius, y, c), eps)
+        return self._result(state, pts, y, c, eps)
 
     def _score_leaves(self, state, leaves, g, xbar, pts, y, c) -> None:
         if leaves.size:
@@ -371,7 +378,7 @@ class GlobalSearch:
         state.good_ll.append(ll[keep])
         return len(theta)
 
-    def _result(self, state: _State, pts, y, c) -> SearchResult:
+    def _result(self, state: _State, pts, y, c, eps: float) -> SearchResult:
         if state.theta is None:
             raise ValueError("prior: no leaf of the search grid lies inside the prior's "
                              "support")
@@ -383,7 +390,7 @@ class GlobalSearch:
         return SearchResult(theta=state.theta, log_likelihood=state.best, polished=polished,
                             polished_log_likelihood=polished_ll, modes=modes,
                             mode_log_likelihood=mode_ll, bound_gap=float(gap),
-                            certified=bool(gap <= self.epsilon), nodes=state.nodes,
+                            certified=bool(gap <= eps), nodes=state.nodes,
                             leaves=state.leaves, resolution=self.resolution)
 
     def _polish(self, theta, ll, pts, y, c) -> tuple[np.ndarray, float]:
