@@ -63,8 +63,25 @@ def atomic_write(path: Path, write: Callable[[BinaryIO], None]) -> Path:
     return path
 
 
-def save_figure(fig: Figure, path: Path) -> Path:
-    """Write ``fig`` atomically in the format given by the suffix, then clear it."""
+def save_figure(fig: Figure, path: Path, title: str | None = None) -> Path:
+    """Write ``fig`` atomically in the format given by the suffix, then clear it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : pathlib.Path
+        A destination checked by :func:`output_path`.
+    title : str, optional
+        Figure title (``suptitle``) set before writing.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    if title is not None:
+        fig.suptitle(title)
     fmt = path.suffix.lower().lstrip(".")
     try:
         return atomic_write(path, lambda fh: fig.savefig(fh, format=fmt))

@@ -253,6 +253,23 @@ def add_progress_bar(fig: Figure) -> Rectangle:
     return bar
 
 
+def likelihood_colorbar(fig: Figure, image: AxesImage, ax: Axes | np.ndarray,
+                        shrink: float = 0.85) -> None:
+    """Colour bar of a likelihood image from :func:`draw_field` beside ``ax``."""
+    fig.colorbar(image, ax=ax, label=LIKELIHOOD_LABEL, shrink=shrink)
+
+
+def eid_colorbar(fig: Figure, image: AxesImage, ax: Axes | np.ndarray, shrink: float = 0.85
+                 ) -> None:
+    """Colour bar of an EID image from :func:`draw_eid` beside ``ax``, saturating above 1."""
+    fig.colorbar(image, ax=ax, label=EID_LABEL, shrink=shrink, extend="max")
+
+
+def legend_below(fig: Figure, handles: Sequence, ncols: int, **kwargs) -> None:
+    """A frameless figure legend under the panels, ``ncols`` entries per row."""
+    fig.legend(handles=handles, loc="outside lower center", ncols=ncols, frameon=False, **kwargs)
+
+
 def line_handle(color: str, label: str, **kwargs) -> Line2D:
     """A legend entry for a line or marker."""
     return Line2D([], [], color=color, label=label, **kwargs)

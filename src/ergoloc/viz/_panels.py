@@ -115,6 +115,28 @@ def check_scene(search_lower: Any, search_upper: Any, true_outlines: Any, trajec
     return lo, hi, truth, traj, times
 
 
+def check_slice_scene(search_lower: Any, search_upper: Any, true_translation: Any,
+                      true_occupancy: Any, trajectory: Any, traj_t: Any
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                 np.ndarray]:
+    """Validate the fixed content of 3-D EID slice panels over time.
+
+    Returns the search box ``(3,)``, ``(3,)``, the true translation ``(3,)``,
+    the true occupancy ``(mz, my, mx)``, the trajectory ``(T, 3)`` and its
+    times ``(T,)``.
+    """
+    lo, hi = check.box(search_lower, search_upper, 3)
+    truth = check.points("true_translation", np.reshape(true_translation, (1, -1)), 3, "1")[0]
+    occ = check.grid("true_occupancy", true_occupancy, 3, "mz, my, mx")
+    traj, times = check.timed_path(trajectory, traj_t, 3)
+    return lo, hi, truth, occ, traj, times
+
+
+def check_slice_eid(name: str, value: Any) -> np.ndarray | None:
+    """A 3-D EID ``(nz, ny, nx)`` of a slice panel, or None."""
+    return None if value is None else check.grid(name, value, 3, "nz, ny, nx")
+
+
 def colour_limit(vmax: Any, grids: Sequence[np.ndarray]) -> float:
     """Upper colour limit of likelihood panels: ``vmax`` (checked > 0) or the largest value."""
     return layers.resolve_vmax(None if vmax is None else check.scalar("vmax", vmax, positive=True),
@@ -124,6 +146,11 @@ def colour_limit(vmax: Any, grids: Sequence[np.ndarray]) -> float:
 def until(path: np.ndarray, path_t: np.ndarray, t: float) -> np.ndarray:
     """The points of ``path`` recorded at times ``<= t``."""
     return path[path_t <= t]
+
+
+def until_xy(path: np.ndarray, path_t: np.ndarray, t: float) -> np.ndarray:
+    """The (x, y) of the points of ``path`` recorded at times ``<= t`` (1 ns tolerance)."""
+    return path[path_t <= t + 1e-9, :2]
 
 
 def draw_model(ax: Axes, lower: np.ndarray, upper: np.ndarray, likelihood: np.ndarray,
@@ -169,3 +196,49 @@ def localization_handles(belief_color: str, trajectory_label: str = "trajectory"
     return [layers.belief_handle(belief_color),
             layers.outline_handle(layers.TRUTH_COLOR, "ground truth"),
             layers.line_handle(layers.LOCALIZE_COLOR, trajectory_label)]
+
+
+def draw_slice(ax: Axes, lower: np.ndarray, upper: np.ndarray, eid: np.ndarray | None,
+               occupancy: np.ndarray, truth: np.ndarray, particles: Any, path: np.ndarray,
+               animated: bool = False) -> tuple[AxesImage | None, Line2D, Line2D]:
+    """Draw a 3-D EID slice panel through the height of the true translation.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The panel.
+    lower, upper : ndarray, shape (3,)
+        The search box.
+    eid : ndarray, shape (nz, ny, nx), or None
+        The 3-D EID; its layer containing ``truth[2]`` is shown.
+    occupancy : ndarray, shape (mz, my, mx)
+        The true occupancy, outlined on the slice.
+    truth : ndarray, shape (3,)
+        The true translation, a black star.
+    particles : array_like, shape (P, >= 2)
+        Sampled translations, green dots.
+    path : ndarray, shape (T, 2)
+        The trajectory so far in (x, y).
+    animated : bool
+        For an animation: the EID image exists (hidden) even when ``eid`` is
+        None, and the star is drawn above the particles.
+
+    Returns
+    -------
+    image : AxesImage or None
+        The EID image (None for a static panel without EID).
+    points : Line2D
+        The particle dots.
+    line : Line2D
+        The trajectory line.
+    """
+    layers.box_axes(ax, lower, upper)
+    image = None
+    if eid is not None or animated:
+        image = layers.draw_eid(ax, layers.eid_slice(eid, lower, upper, truth[2]), lower, upper)
+    layers.occupancy_contour(ax, occupancy, lower, upper, truth[2], color=layers.TRUTH_COLOR)
+    ax.plot(truth[0], truth[1], "*", color=layers.TRUTH_COLOR, markersize=9,
+            zorder=6 if animated else 2)
+    points = layers.draw_points(ax, np.asarray(particles, dtype=float), layers.BELIEF_COLOR)
+    line = layers.draw_path(ax, path, layers.LOCALIZE_COLOR, linewidth=0.8)
+    return image, points, line

@@ -154,7 +154,7 @@ def animate_model_building(path: str | os.PathLike, frames: Sequence[tuple[float
     t0, grid0 = seq[0]
     image, line, head = panels.draw_model(ax, lo, hi, grid0, top, outs,
                                           panels.until(flat, traj_t, t0), None)
-    fig.colorbar(image, ax=ax, label=layers.LIKELIHOOD_LABEL, shrink=0.8)
+    layers.likelihood_colorbar(fig, image, ax, shrink=0.8)
     title = ax.set_title(_model_title(t0, suffix))
 
     def show(i: int) -> None:
@@ -217,7 +217,7 @@ def animate_localization(path: str | os.PathLike, frames: Sequence[dict[str, Any
                                    truth if first.truth is None else first.truth,
                                    panels.until(traj, traj_t, first.t), belief_color)
     if any(s.eid is not None for s in snaps):
-        fig.colorbar(art.image, ax=ax, label=layers.EID_LABEL, shrink=0.8, extend="max")
+        layers.eid_colorbar(fig, art.image, ax, shrink=0.8)
     title = ax.set_title(_localization_title(first.t))
 
     def show(i: int) -> None:
@@ -262,24 +262,15 @@ def animate_eid_slices(path: str | os.PathLike, frames: Sequence[dict[str, Any]]
     out = output_path(path, GIF_SUFFIXES)
     fps, dpi, max_frames = _check_gif_options(fps, dpi, max_frames)
     snaps = check.frame_list("frames", frames, "dicts", max_frames)
-    lo, hi = check.box(search_lower, search_upper, 3)
-    truth = check.points("true_translation", np.reshape(true_translation, (1, -1)), 3, "1")[0]
-    occ = check.grid("true_occupancy", true_occupancy, 3, "mz, my, mx")
-    traj, times = check.timed_path(trajectory, traj_t, 3)
-    eids = [None if f.get("eid") is None else check.grid(f"frames[{i}].eid", f["eid"], 3,
-                                                         "nz, ny, nx")
-            for i, f in enumerate(snaps)]
+    lo, hi, truth, occ, traj, times = panels.check_slice_scene(
+        search_lower, search_upper, true_translation, true_occupancy, trajectory, traj_t)
+    eids = [panels.check_slice_eid(f"frames[{i}].eid", f.get("eid")) for i, f in enumerate(snaps)]
 
     fig = layers.new_figure((4.6, 4.2), dpi)
     ax = fig.add_subplot()
-    layers.box_axes(ax, lo, hi)
-    image = layers.draw_eid(ax, layers.eid_slice(eids[0], lo, hi, truth[2]), lo, hi)
-    layers.occupancy_contour(ax, occ, lo, hi, truth[2], color=layers.TRUTH_COLOR)
-    ax.plot(truth[0], truth[1], "*", color=layers.TRUTH_COLOR, markersize=9, zorder=6)
-    dots = layers.draw_points(ax, np.asarray(snaps[0]["particles"], dtype=float),
-                              layers.BELIEF_COLOR)
-    upto = traj[times <= snaps[0]["t"] + 1e-9, :2]
-    line = layers.draw_path(ax, upto, layers.LOCALIZE_COLOR, linewidth=0.8)
+    upto = panels.until_xy(traj, times, snaps[0]["t"])
+    image, dots, line = panels.draw_slice(ax, lo, hi, eids[0], occ, truth, snaps[0]["particles"],
+                                          upto, animated=True)
     head = layers.draw_head(ax, upto, layers.LOCALIZE_COLOR)
     title = ax.set_title(_localization_title(snaps[0]["t"]))
 
@@ -287,7 +278,7 @@ def animate_eid_slices(path: str | os.PathLike, frames: Sequence[dict[str, Any]]
         layers.set_eid(image, layers.eid_slice(eids[i], lo, hi, truth[2]))
         part = np.asarray(snaps[i]["particles"], dtype=float)
         dots.set_data(part[:, 0], part[:, 1])
-        layers.set_path(line, head, traj[times <= snaps[i]["t"] + 1e-9, :2])
+        layers.set_path(line, head, panels.until_xy(traj, times, snaps[i]["t"]))
         title.set_text(_localization_title(snaps[i]["t"]))
 
     return save_gif(_record(fig, ax, len(snaps), show), out, fps)

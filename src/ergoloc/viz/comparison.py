@@ -147,16 +147,13 @@ def plot_comparison_fig6(path: str | os.PathLike, model_panels: Mapping[str, dic
         if b["eid"] is not None:
             eid_image = art.image
         axes[1, j].set_title(f"({chr(97 + n + j)}) {name}: localization", fontsize=10)
-    fig.colorbar(image, ax=axes[0, :], label=layers.LIKELIHOOD_LABEL, shrink=0.85)
+    layers.likelihood_colorbar(fig, image, axes[0, :])
     if eid_image is not None:
-        fig.colorbar(eid_image, ax=axes[1, :], label=layers.EID_LABEL, shrink=0.85,
-                     extend="max")
+        layers.eid_colorbar(fig, eid_image, axes[1, :])
     handles = (panels.model_handles(with_contacts, "trajectory (model)")
                + panels.localization_handles(belief_color, "trajectory (localization)"))
-    fig.legend(handles=handles, loc="outside lower center", ncols=3, frameon=False, fontsize=8)
-    if title is not None:
-        fig.suptitle(title)
-    return save_figure(fig, out)
+    layers.legend_below(fig, handles, 3, fontsize=8)
+    return save_figure(fig, out, title)
 
 
 def median_and_quartiles(errors: np.ndarray) -> np.ndarray:

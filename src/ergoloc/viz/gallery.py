@@ -77,10 +77,9 @@ def plot_layout_gallery(path: str | os.PathLike, panels: Sequence[dict[str, Any]
                                     linewidth=1.0)
         coll.set_linestyle("--")
         ax.set_title(label, fontsize=7, color="black" if ok else FAILURE_COLOR)
-    fig.legend(handles=[layers.line_handle(layers.TRUTH_COLOR, "truth"),
-                        layers.line_handle(SUCCESS_COLOR, "estimate (success)", linestyle="--"),
-                        layers.line_handle(FAILURE_COLOR, "estimate (failure)", linestyle="--")],
-               loc="outside lower center", ncols=3, frameon=False, fontsize=8)
-    if title is not None:
-        fig.suptitle(title)
-    return save_figure(fig, out)
+    layers.legend_below(fig, [layers.line_handle(layers.TRUTH_COLOR, "truth"),
+                              layers.line_handle(SUCCESS_COLOR, "estimate (success)",
+                                                 linestyle="--"),
+                              layers.line_handle(FAILURE_COLOR, "estimate (failure)",
+                                                 linestyle="--")], 3, fontsize=8)
+    return save_figure(fig, out, title)

@@ -33,7 +33,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from numpy.typing import ArrayLike
 
 from ergoloc.viz import _checks as check
@@ -106,13 +105,10 @@ def plot_localization_snapshots(path: str | os.PathLike, snapshots: Sequence[dic
         if snap.eid is not None:
             image = art.image
     if image is not None:
-        fig.colorbar(image, ax=axes, label=layers.EID_LABEL, shrink=0.85, extend="max")
+        layers.eid_colorbar(fig, image, axes)
     # One entry per column at most per panel, so a single panel's legend is not cut off.
-    fig.legend(handles=panels.localization_handles(belief_color), loc="outside lower center",
-               ncols=min(3, len(snaps)), frameon=False)
-    if title is not None:
-        fig.suptitle(title)
-    return save_figure(fig, out)
+    layers.legend_below(fig, panels.localization_handles(belief_color), min(3, len(snaps)))
+    return save_figure(fig, out, title)
 
 
 def plot_error_vs_time(path: str | os.PathLike, t: ArrayLike, translation_error: ArrayLike,
@@ -171,9 +167,7 @@ def plot_error_vs_time(path: str | os.PathLike, t: ArrayLike, translation_error:
                            label=name if k == 0 else None)
         layers.finish_error_axes(ax, label, limit)
     ax_r.set_xlabel("time [s]")
-    if title is not None:
-        fig.suptitle(title)
-    return save_figure(fig, out)
+    return save_figure(fig, out, title)
 
 
 def _thresholds(value: Any) -> tuple[float | None, float | None]:
@@ -220,30 +214,19 @@ def plot_eid_slices(path: str | os.PathLike, snapshots: Sequence[dict[str, Any]]
     pathlib.Path
     """
     out = output_path(path, STATIC_SUFFIXES)
-    lo, hi = check.box(search_lower, search_upper, 3)
-    truth = check.points("true_translation", np.reshape(true_translation, (1, -1)), 3, "1")[0]
-    occ = check.grid("true_occupancy", true_occupancy, 3, "mz, my, mx")
-    traj, times = check.timed_path(trajectory, traj_t, 3)
+    lo, hi, truth, occ, traj, times = panels.check_slice_scene(
+        search_lower, search_upper, true_translation, true_occupancy, trajectory, traj_t)
     snaps = check.frame_list("snapshots", snapshots, "snapshots")
     dpi = check.scalar("dpi", dpi, positive=True)
     fig, axes = layers.panel_grid(len(snaps), MAX_COLUMNS, (2.7, 2.8), (0.8, 0.7), dpi)
     for ax, snap in zip(axes.flat, snaps, strict=False):
-        eid = None if snap.get("eid") is None else check.grid("eid", snap["eid"], 3,
-                                                             "nz, ny, nx")
-        layers.box_axes(ax, lo, hi)
-        if eid is not None:
-            layers.draw_eid(ax, layers.eid_slice(eid, lo, hi, truth[2]), lo, hi)
-        layers.occupancy_contour(ax, occ, lo, hi, truth[2], color=layers.TRUTH_COLOR)
-        layers.draw_points(ax, np.asarray(snap["particles"], dtype=float), layers.BELIEF_COLOR)
-        ax.plot(truth[0], truth[1], "*", color=layers.TRUTH_COLOR, markersize=9)
-        layers.draw_path(ax, traj[times <= snap["t"] + 1e-9, :2], layers.LOCALIZE_COLOR,
-                         linewidth=0.8)
+        eid = panels.check_slice_eid("eid", snap.get("eid"))
+        panels.draw_slice(ax, lo, hi, eid, occ, truth, snap["particles"],
+                          panels.until_xy(traj, times, snap["t"]))
         ax.set_title(f"t = {snap['t']:.1f} s, z = {truth[2]:.2f}", fontsize=8)
-    fig.legend(handles=[layers.line_handle(layers.BELIEF_COLOR, "belief samples (translation)",
-                                           linestyle="none", marker="o"),
-                        layers.outline_handle(layers.TRUTH_COLOR, "ground truth"),
-                        layers.line_handle(layers.LOCALIZE_COLOR, "trajectory")],
-               loc="outside lower center", ncols=3, frameon=False)
-    if title is not None:
-        fig.suptitle(title)
-    return save_figure(fig, out)
+    layers.legend_below(fig, [layers.line_handle(layers.BELIEF_COLOR,
+                                                 "belief samples (translation)",
+                                                 linestyle="none", marker="o"),
+                              layers.outline_handle(layers.TRUTH_COLOR, "ground truth"),
+                              layers.line_handle(layers.LOCALIZE_COLOR, "trajectory")], 3)
+    return save_figure(fig, out, title)

@@ -82,10 +82,9 @@ def plot_likelihood_map(path: str | os.PathLike, likelihood: ArrayLike, lower: A
     fig = layers.new_figure((5.0, 4.6), dpi)
     ax = fig.add_subplot()
     image, _, _ = panels.draw_model(ax, lo, hi, lik, top, outs, traj, marks)
-    fig.colorbar(image, ax=ax, label=layers.LIKELIHOOD_LABEL, shrink=0.85)
+    layers.likelihood_colorbar(fig, image, ax)
     ax.set_title(title if title is not None else f"contact likelihood {layers.LIKELIHOOD_LABEL}")
-    fig.legend(handles=panels.model_handles(marks is not None), loc="outside lower center",
-               ncols=3, frameon=False)
+    layers.legend_below(fig, panels.model_handles(marks is not None), 3)
     return save_figure(fig, out)
 
 
@@ -176,11 +175,9 @@ def plot_likelihood_slices(path: str | os.PathLike, likelihood: ArrayLike, lower
             layers.occupancy_contour(ax, occ, lo, hi, z_centres[layer[k]])
         ax.set_title(f"z = {z_centres[layer[k]]:.2f}  (band {edges[k]:.2f} to {edges[k + 1]:.2f})",
                      fontsize=8)
-    fig.colorbar(image, ax=axes, label=layers.LIKELIHOOD_LABEL, shrink=0.85)
+    layers.likelihood_colorbar(fig, image, axes)
     handles = [layers.line_handle(layers.EXPLORE_COLOR, "trajectory within band")]
     if occ is not None:
         handles.append(layers.outline_handle(layers.OBJECT_COLOR, "true occupancy"))
-    fig.legend(handles=handles, loc="outside lower center", ncols=2, frameon=False)
-    if title is not None:
-        fig.suptitle(title)
-    return save_figure(fig, out)
+    layers.legend_below(fig, handles, 2)
+    return save_figure(fig, out, title)
