@@ -43,6 +43,7 @@ Recommended import::
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Mapping
 from typing import Protocol, runtime_checkable
 
@@ -105,6 +106,29 @@ class Transport(Protocol):
     def close(self) -> None:
         """Release the link."""
         ...
+
+
+class CountedCollisions:
+    """Base of the transports whose collision events arrive on a callback thread.
+
+    A callback calls :meth:`_count_collision`; the robot loop takes the count
+    with :meth:`take_collisions`.  ``_lock`` also guards whatever else a
+    subclass's callbacks share with the loop.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._collisions = 0
+
+    def _count_collision(self) -> None:
+        with self._lock:
+            self._collisions += 1
+
+    def take_collisions(self) -> int:
+        """Collision events since the previous call."""
+        with self._lock:
+            n, self._collisions = self._collisions, 0
+        return n
 
 
 _FIELDS = ("t", "position", "velocity", "reading", "command_velocity", "pose_age")

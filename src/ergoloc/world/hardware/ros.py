@@ -31,13 +31,12 @@ Recommended import::
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Mapping
 
 import numpy as np
 
 from ergoloc.validation import check_array, check_choice, check_positive, check_text
-from ergoloc.world.hardware.realtime import RealtimeRobot
+from ergoloc.world.hardware.realtime import CountedCollisions, RealtimeRobot
 from ergoloc.world.hardware.safety import SafetyConfig, as_safety_config
 
 POSE_TYPES = {
@@ -94,7 +93,7 @@ def message_position(msg: dict, msg_type: str) -> np.ndarray:
     return check_array("position", [node["x"], node["y"]])
 
 
-class RosTransport:
+class RosTransport(CountedCollisions):
     """rosbridge link of :class:`RosRobot` (see the module docstring).
 
     Parameters
@@ -166,10 +165,9 @@ class RosTransport:
         self._owns_ros = ros is None
         self.topic_cls = topic_cls
         self._topics: dict[str, object] = {}
-        self._lock = threading.Lock()
+        super().__init__()
         self._pose: tuple[int, np.ndarray] | None = None
         self._seq = 0
-        self._collisions = 0
         self.malformed = 0
 
     # ----------------------------------------------------------- callbacks
@@ -187,8 +185,7 @@ class RosTransport:
     def _on_collision(self, msg) -> None:
         hit = self.collision_type == "std_msgs/Empty" or bool(msg.get("data", False))
         if hit:
-            with self._lock:
-                self._collisions += 1
+            self._count_collision()
 
     # ----------------------------------------------------------- transport
     def open(self) -> None:
@@ -229,12 +226,6 @@ class RosTransport:
         """Latest ``(seq, position)`` in domain units, or ``None`` before the first."""
         with self._lock:
             return self._pose
-
-    def take_collisions(self) -> int:
-        """Collision events since the previous call."""
-        with self._lock:
-            n, self._collisions = self._collisions, 0
-        return n
 
     def close(self) -> None:
         """Unsubscribe, unadvertise and close the connection if this transport made it."""

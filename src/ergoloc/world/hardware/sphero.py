@@ -38,7 +38,6 @@ Recommended import::
 from __future__ import annotations
 
 import math
-import threading
 from collections.abc import Callable, Mapping
 
 import numpy as np
@@ -50,7 +49,7 @@ from ergoloc.validation import (
     check_number,
     check_positive,
 )
-from ergoloc.world.hardware.realtime import RealtimeRobot
+from ergoloc.world.hardware.realtime import CountedCollisions, RealtimeRobot
 from ergoloc.world.hardware.safety import SafetyConfig
 from ergoloc.world.physics.drive import heading_speed
 
@@ -85,7 +84,7 @@ def sphero_heading(heading: float, aim: float) -> int:
     return int(round(math.degrees(aim - heading))) % 360
 
 
-class SpheroTransport:
+class SpheroTransport(CountedCollisions):
     """spherov2 link of :class:`SpheroRobot` (see the module docstring).
 
     Parameters
@@ -136,8 +135,7 @@ class SpheroTransport:
         self.aim = check_number("aim", aim)
         self.pose_source = pose_source
         self.collision_event = collision_event
-        self._lock = threading.Lock()
-        self._collisions = 0
+        super().__init__()
         self._registered = False
         self._heading: int | None = None
         self._speed: int | None = None
@@ -146,8 +144,7 @@ class SpheroTransport:
         self._seq = 0
 
     def _on_collision(self, *_args) -> None:
-        with self._lock:
-            self._collisions += 1
+        self._count_collision()
 
     def open(self) -> None:
         """Find and connect the robot (unless an API was given), register collisions."""
@@ -206,12 +203,6 @@ class SpheroTransport:
         fwd, right = 0.01 * float(loc["y"]), 0.01 * float(loc["x"])
         offset = np.array([fwd * c + right * s, fwd * s - right * c]) / self.length_scale
         return self._seq, self.x0 + offset
-
-    def take_collisions(self) -> int:
-        """Collision events since the previous call."""
-        with self._lock:
-            n, self._collisions = self._collisions, 0
-        return n
 
     def close(self) -> None:
         """Disconnect if this transport opened the connection."""
