@@ -235,12 +235,22 @@ DryRunOption = Annotated[bool, typer.Option(
                       "simulated stand-ins of the robot on a simulated clock; no robot, no "
                       "extra needed.")]
 StageOption = Annotated[Stage, typer.Option(help="Stages to run.")]
+ModelOption = Annotated[Path, typer.Option(help="model.npz written by `ergoloc explore`.")]
+JobsOption = Annotated[int, typer.Option(help="Local worker processes (joblib).")]
 
 
 def _load(ref: str):
     from ergoloc.experiments.scenario import load_scenario
 
     return load_scenario(ref)
+
+
+def _stage_scenario(out: Path, overwrite: bool, scenario: str, **overrides):
+    """Check the run directory ``out``, then load ``scenario`` with the command's overrides."""
+    from ergoloc.experiments.rundir import check_target
+
+    check_target(out, overwrite=overwrite)
+    return _load(scenario).with_overrides(**overrides)
 
 
 @app.command("scenarios")
@@ -305,10 +315,8 @@ def explore_command(
     the layout written in the scenario.
     """
     from ergoloc.experiments.explore import explore, write_explore
-    from ergoloc.experiments.rundir import check_target
 
-    check_target(out, overwrite=overwrite)
-    sc = _load(scenario).with_overrides(explore_duration=duration, learner=learner)
+    sc = _stage_scenario(out, overwrite, scenario, explore_duration=duration, learner=learner)
     with progress_bar("explore") as progress:
         result = explore(sc, seed=seed, controller=controller, progress=progress,
                          dry_run=dry_run)
@@ -322,7 +330,7 @@ def explore_command(
 
 @app.command("predict")
 def predict_command(
-    model: Annotated[Path, typer.Option(help="model.npz written by `ergoloc explore`.")],
+    model: ModelOption,
     points: Annotated[Path, typer.Option(
         help="CSV of points, one per row: x,y[,z], no header.")],
 ) -> None:
@@ -336,7 +344,7 @@ def predict_command(
 @app.command("localize")
 def localize_command(
     scenario: ScenarioOption,
-    model: Annotated[Path, typer.Option(help="model.npz written by `ergoloc explore`.")],
+    model: ModelOption,
     out: OutOption,
     overwrite: OverwriteOption = False,
     seed: SeedOption = 0,
@@ -354,10 +362,9 @@ def localize_command(
     """
     from ergoloc.experiments.localize import localize, write_localize
     from ergoloc.experiments.predict import load_model
-    from ergoloc.experiments.rundir import check_target
 
-    check_target(out, overwrite=overwrite)
-    sc = _load(scenario).with_overrides(localize_duration=duration, particles=particles)
+    sc = _stage_scenario(out, overwrite, scenario, localize_duration=duration,
+                         particles=particles)
     frozen = load_model(model)
     with progress_bar("localize") as progress:
         result = localize(sc, frozen, seed=seed, controller=controller, progress=progress,
@@ -407,7 +414,7 @@ def compare_command(
     stage: StageOption = Stage.both,
     controller: Annotated[list[Controller] | None, typer.Option(
         help="Controller; repeat for several (default: all).")] = None,
-    jobs: Annotated[int, typer.Option(help="Local worker processes (joblib).")] = 1,
+    jobs: JobsOption = 1,
     dask_scheduler: Annotated[str | None, typer.Option(
         help="Run the trials on a Dask cluster at this address, e.g. "
              "tcp://127.0.0.1:8786.")] = None,
@@ -437,7 +444,7 @@ def compare_command(
 @app.command("sweep")
 def sweep_command(
     scenario: ScenarioOption,
-    model: Annotated[Path, typer.Option(help="model.npz written by `ergoloc explore`.")],
+    model: ModelOption,
     out: OutOption,
     overwrite: OverwriteOption = False,
     n: Annotated[int, typer.Option(help="Number of transforms drawn from the prior.")] = 20,
@@ -445,15 +452,14 @@ def sweep_command(
     duration: Annotated[float | None, typer.Option(
         help="Simulated seconds per run (default: localize.duration).")] = None,
     particles: Annotated[int | None, typer.Option(help="Particles per run.")] = None,
-    jobs: Annotated[int, typer.Option(help="Local worker processes (joblib).")] = 1,
+    jobs: JobsOption = 1,
 ) -> None:
     """Stage 2 over many true transforms drawn from the prior, with one model."""
     from ergoloc.experiments.predict import load_model
-    from ergoloc.experiments.rundir import check_target
     from ergoloc.experiments.sweeps import transform_sweep, write_sweep
 
-    check_target(out, overwrite=overwrite)
-    sc = _load(scenario).with_overrides(localize_duration=duration, particles=particles)
+    sc = _stage_scenario(out, overwrite, scenario, localize_duration=duration,
+                         particles=particles)
     frozen = load_model(model)
     with progress_bar("transforms") as progress:
         result = transform_sweep(sc, frozen, n=n, seed=seed, jobs=jobs, progress=progress)
@@ -537,7 +543,7 @@ def benchmark_command(
     false_positive: FalsePositiveOption = None,
     false_negative: FalseNegativeOption = None,
     move_times: MoveAtOption = None,
-    jobs: Annotated[int, typer.Option(help="Local worker processes (joblib).")] = 1,
+    jobs: JobsOption = 1,
     dask_scheduler: Annotated[str | None, typer.Option(
         help="Run the trials on a Dask cluster at this address.")] = None,
 ) -> None:
