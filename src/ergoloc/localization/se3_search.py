@@ -40,9 +40,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ergoloc.localization.estimate import mode_labels
+from ergoloc.localization.mode_mixture import PoseMixture
 from ergoloc.localization.prior3 import SE3Prior
 from ergoloc.localization.proposals import ContactProposal
-from ergoloc.validation import check_rate
 from ergoloc.world import transform3
 
 _LOG_2PI = math.log(2.0 * math.pi)
@@ -165,45 +165,32 @@ class SE3Search:
         return SE3SearchResult(theta[0], float(ll[0]), theta[firsts], ll[firsts])
 
 
-class SE3ModeMixture:
+class SE3ModeMixture(PoseMixture):
     """Gaussian mixture in the tangent spaces of SE(3) modes plus a share of the prior.
 
     Parameters
     ----------
     means : array_like, shape (K, 6)
-    log_weights : array_like, shape (K,)
-        Unnormalized log-weights (``-inf`` drops a component).
+        The modes (translation, rotation vector).
+    log_weights, prior_share
+        As in :class:`~ergoloc.localization.mode_mixture.PoseMixture`.
     std : array_like, shape (2,)
         Translation and rotation standard deviations (> 0; rotation <= 0.5 rad).
     prior : SE3Prior
         The defensive component.
-    prior_share : float
-        Its weight, in [0, 1).
     """
 
-    def __init__(self, means, log_weights, std, prior: SE3Prior, prior_share: float):
-        mu = np.asarray(means, dtype=float).reshape(-1, 6)
-        lw = np.asarray(log_weights, dtype=float).reshape(-1)
-        sd = np.asarray(std, dtype=float)
-        if mu.shape[0] < 1 or lw.shape != (mu.shape[0],) or not np.any(np.isfinite(lw)):
-            raise ValueError(f"log_weights: must be {mu.shape[0]} numbers, some finite")
-        if sd.shape != (2,) or not np.all(sd > 0) or sd[1] > 0.5:
-            raise ValueError(f"std: must be (translation, rotation) > 0 with rotation <= 0.5, "
-                             f"got {sd.tolist()}")
-        self.prior_share = check_rate("prior_share", prior_share)
-        w = np.exp(lw - np.max(lw))
-        self.means, self.weights, self.std, self.prior = mu, w / w.sum(), sd, prior
-        self._q = transform3.quaternion_from_rotvec(mu[:, 3:])
+    dim = 6
+    second = "rotation"
 
-    def sample(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """``n`` poses and their log densities ``log q``."""
-        from_prior = rng.random(n) < self.prior_share
-        k = rng.choice(len(self.weights), size=n, p=self.weights)
-        delta = rng.normal(size=(n, 6)) * np.repeat(self.std, 3)
-        theta = transform3.compose_right(self.means[k], delta)
-        if np.any(from_prior):
-            theta[from_prior] = self.prior.sample(int(from_prior.sum()), rng)
-        return theta, self.log_density(theta)
+    def __init__(self, means, log_weights, std, prior: SE3Prior, prior_share: float):
+        super().__init__(means, log_weights, std, prior, prior_share)
+        self._q = transform3.quaternion_from_rotvec(self.means[:, 3:])
+
+    def _around(self, k: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Poses ``(n, 6)`` drawn from the components ``k``: steps in their tangent spaces."""
+        delta = rng.normal(size=(k.size, 6)) * np.repeat(self.std, 3)
+        return transform3.compose_right(self.means[k], delta)
 
     def log_density(self, theta) -> np.ndarray:
         """``log q(theta)``, shape (P,)."""
@@ -218,9 +205,4 @@ class SE3ModeMixture:
         haar = np.where(a > 1e-4, np.log(np.maximum(a * a, 1e-300))
                         - np.log(np.maximum(2.0 * (1.0 - np.cos(a)), 1e-300)), a * a / 12.0)
         log_r = -0.5 * (a / sr) ** 2 - 1.5 * _LOG_2PI - 3.0 * math.log(sr) + _LOG_8PI2 + haar
-        with np.errstate(divide="ignore"):
-            modes = np.log1p(-self.prior_share) + np.logaddexp.reduce(
-                np.log(self.weights)[None] + log_t + log_r, axis=1)
-            if self.prior_share == 0.0:
-                return modes
-            return np.logaddexp(modes, np.log(self.prior_share) + self.prior.log_pdf(th))
+        return self._mix(th, log_t, log_r)
