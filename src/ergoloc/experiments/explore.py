@@ -38,12 +38,7 @@ import numpy as np
 
 from ergoloc.experiments.explore_stepper import ExploreStepper, exploration_target
 from ergoloc.experiments.metrics import model_scores, objects_found
-from ergoloc.experiments.robots import (
-    ground_truth,
-    physics_record,
-    run_conditions,
-    write_physics_animation,
-)
+from ergoloc.experiments.robots import closing_metrics, ground_truth, write_physics_animation
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.stepper import frame_indices
@@ -134,9 +129,7 @@ def explore(scenario: Scenario, *, seed: int = 0, duration: float | None = None,
         positions = stepper.sample_positions
         true_contact, objects = ground_truth(stepper.robot, scenario, "explore", positions)
         margin = stepper.robot.description.contact_margin
-        physics = physics_record(stepper.robot, scenario.environment())
-        conditions = run_conditions(stepper.robot, scenario, dry_run)
-        motion = stepper.motion_metrics()
+        physics, conditions, motion = stepper.record(scenario, scenario.environment(), dry_run)
     finally:
         stepper.close()
     model = stepper.frozen_model()
@@ -192,11 +185,7 @@ def _explore_metrics(result: ExploreResult, objects: np.ndarray, wall: float,
         "samples": int(result.readings.size),
         "uniform_weight": result.scenario.explore.uniform_weight,
         "contact_margin": result.contact_margin,
-        **({} if result.physics is None else
-           {"min_clearance": result.physics["min_clearance"]}),
-        **result.conditions,
-        "sim_time_s": float(duration),
-        "wall_time_s": float(wall),
+        **closing_metrics(result.physics, result.conditions, duration, wall),
     }
 
 

@@ -42,7 +42,7 @@ from ergoloc.experiments.metrics import (
     success_tolerance,
     time_to_converge,
 )
-from ergoloc.experiments.robots import physics_record, run_conditions, write_physics_animation
+from ergoloc.experiments.robots import closing_metrics, write_physics_animation
 from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.threads import one_thread
@@ -146,9 +146,8 @@ def localize(scenario: Scenario, model: GridModel, *, seed: int = 0,
     wall_start = time.perf_counter()
     try:
         stepper.run(progress)
-        physics = physics_record(stepper.robot, scenario.moved_environment())
-        conditions = run_conditions(stepper.robot, scenario, dry_run)
-        motion = stepper.motion_metrics()
+        physics, conditions, motion = stepper.record(scenario, scenario.moved_environment(),
+                                                     dry_run)
     finally:
         stepper.close()
     wall = time.perf_counter() - wall_start
@@ -255,11 +254,7 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
         "resamples": diag["resamples"],
         "collapse_recoveries": diag["collapse_recoveries"],
         "final_ess": float(pf.ess),
-        **({} if result.physics is None else
-           {"min_clearance": result.physics["min_clearance"]}),
-        **result.conditions,
-        "sim_time_s": float(duration),
-        "wall_time_s": float(wall),
+        **closing_metrics(result.physics, result.conditions, duration, wall),
     }
 
 

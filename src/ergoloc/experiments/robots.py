@@ -192,6 +192,33 @@ def run_conditions(robot, scenario: Scenario, dry_run: bool = False) -> dict:
     return out
 
 
+def closing_metrics(physics: dict | None, conditions: dict, duration: float, wall: float
+                    ) -> dict:
+    """The last entries of a stage's metrics.json.
+
+    Parameters
+    ----------
+    physics : dict or None
+        :func:`physics_record` of the run.
+    conditions : dict
+        :func:`run_conditions` of the run.
+    duration, wall : float
+        Simulated and wall-clock seconds of the run.
+
+    Returns
+    -------
+    dict
+        ``min_clearance`` (a physics run only), the conditions, ``sim_time_s``
+        and ``wall_time_s``.
+    """
+    return {
+        **({} if physics is None else {"min_clearance": physics["min_clearance"]}),
+        **conditions,
+        "sim_time_s": float(duration),
+        "wall_time_s": float(wall),
+    }
+
+
 #: Most frames of the physics animation of a run.
 PHYSICS_FRAMES = 150
 

@@ -32,6 +32,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ergoloc.experiments.controllers import InformedController
+from ergoloc.experiments.robots import physics_record, run_conditions
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.streams import control_steps
 from ergoloc.experiments.threads import ThreadLimit
@@ -179,6 +180,31 @@ class StageStepper:
     def close(self) -> None:
         """Stop the robot and release it."""
         self.robot.close()
+
+    def record(self, scenario: Scenario, environment, dry_run: bool
+               ) -> tuple[dict | None, dict, dict]:
+        """What the finished run leaves for its result, before :meth:`close`.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The scenario the stage function was given.
+        environment : Environment or MovedEnvironment
+            The objects of the stage at its start.
+        dry_run : bool
+            Whether a hardware backend ran against its stand-ins.
+
+        Returns
+        -------
+        physics : dict or None
+            :func:`~ergoloc.experiments.robots.physics_record`.
+        conditions : dict
+            :func:`~ergoloc.experiments.robots.run_conditions`.
+        motion : dict
+            :meth:`motion_metrics`.
+        """
+        return (physics_record(self.robot, environment),
+                run_conditions(self.robot, scenario, dry_run), self.motion_metrics())
 
     @property
     def has_samples(self) -> bool:
