@@ -92,6 +92,10 @@ def test_summary_counts_successes():
     assert loc["successes"] == 2 and loc["success_rate"] == pytest.approx(2 / 3)
     assert loc["translation_error_median"] == pytest.approx(0.02)
     assert loc["time_to_converge_median_s"] == pytest.approx(4.0) and loc["converged"] == 2
+    assert "error <= 0.05 and <= 0.1 rad" in summary_markdown(summary)
+    spatial = summarize([{"rows": rows}], ("ergodic",), "x", "localize", dim=3)
+    assert spatial["success_tolerance"] == [0.05, 0.15]
+    assert "error <= 0.05 and <= 0.15 rad" in summary_markdown(spatial)
 
 
 @pytest.mark.parametrize("names", [(), ("ergodic", "foo"), ("eer", "eer")])

@@ -6,9 +6,10 @@ Dask cluster, and summarizes per controller:
 
 - stage 1: ROC AUC (median and interquartile range), Brier score (median),
   objects found (mean, and the number of trials that found every object);
-- stage 2: success rate (final error <= 0.05 and <= 0.1 rad) with its 95 %
-  Wilson interval, median final translation and rotation errors, median time
-  to converge over the trials that converged, median contacts;
+- stage 2: success rate (final error <= 0.05 and <= 0.1 rad; 0.15 rad of
+  geodesic angle in 3-D) with its 95 % Wilson interval, median final
+  translation and rotation errors, median time to converge over the trials
+  that converged, median contacts;
 - for every pair of controllers whether their success intervals overlap (an
   overlap means the data do not separate them) and, since the controllers
   run on the same seeds, the paired tests of
@@ -38,6 +39,7 @@ from ergoloc.experiments.metrics import (
     describe_paired,
     intervals_overlap,
     paired_tests,
+    success_tolerance,
     wilson_interval,
 )
 from ergoloc.experiments.robots import check_backend, check_simulated
@@ -104,7 +106,8 @@ def compare(scenario, *, seeds: int, stage: str = "both",
                   panels=(s == 0)) for s in range(int(seeds))]
     trials = run_tasks(run_trial, tasks, jobs=jobs, dask_scheduler=dask_scheduler,
                        progress=progress)
-    return {"summary": summarize(trials, controllers, loaded.name, stage), "trials": trials}
+    return {"summary": summarize(trials, controllers, loaded.name, stage, loaded.dim),
+            "trials": trials}
 
 
 def _median(values) -> float | None:
@@ -117,13 +120,15 @@ def _quartiles(values) -> list[float] | None:
     return [float(q) for q in np.percentile(vals, [25, 75])] if vals else None
 
 
-def summarize(trials: list[dict], controllers, scenario: str, stage: str) -> dict:
-    """Per-controller statistics of a comparison (see the module docstring)."""
+def summarize(trials: list[dict], controllers, scenario: str, stage: str, dim: int = 2) -> dict:
+    """Per-controller statistics of a comparison (see the module docstring); ``dim`` is the
+    scenario's dimension, which sets the success tolerances."""
     rows = [row for trial in trials for row in trial["rows"]]
     failures = [{k: row[k] for k in ("stage", "controller", "seed", "error")}
                 for row in rows if "error" in row]
     out: dict = {"scenario": scenario, "stage": stage, "seeds": len(trials),
-                 "controllers": list(controllers), "failures": failures}
+                 "controllers": list(controllers), "failures": failures,
+                 "success_tolerance": list(success_tolerance(dim))}
     if stage in ("explore", "both"):
         explore_rows = {c: [r for r in rows if r["stage"] == "explore" and r["controller"] == c
                             and "error" not in r] for c in controllers}
@@ -206,7 +211,9 @@ def summary_markdown(summary: dict) -> str:
                          f"{_fmt(s['contacts_median'], '.0f')} |")
         lines.append("")
     if "localize" in summary:
-        lines += ["## Stage 2: localization (success: error <= 0.05 and <= 0.1 rad at the end)",
+        trans, rot = summary["success_tolerance"]
+        lines += [f"## Stage 2: localization (success: error <= {trans:g} and <= {rot:g} rad at "
+                  "the end)",
                   "", "| controller | success | 95 % Wilson interval | translation error (median) "
                   "| rotation error (median, rad) | time to converge (median s, n) "
                   "| contacts (median) |", "|---|---|---|---|---|---|---|"]
