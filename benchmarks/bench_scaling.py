@@ -93,7 +93,7 @@ def _run_length(scenario, model) -> dict:
         start = time.process_time()
         stepper.step(stepper.control())
         times.append(time.process_time() - start)
-        if stepper.obs.t >= marks[0] - 1e-9:
+        if stepper.obs.t >= marks[0] - 1e-9 or stepper.done:
             minute = times[-int(round(60.0 / scenario.robot.dt)):]
             rows.append({"t": marks.pop(0), "step_ms_median": 1e3 * float(np.median(minute)),
                          "step_ms_mean": 1e3 * float(np.mean(minute)), "rss_mb": _rss_mb(),
