@@ -93,7 +93,7 @@ def test_a_1_2_move_takes_about_two_seconds_with_little_overshoot():
         ({"Q": np.eye(3)}, "Q"),
         ({"R": np.zeros((2, 2))}, "R"),
         ({"R": np.array([[1.0, 0.5], [0.0, 1.0]])}, "R"),
-        ({"u_max": -1.0}, "u_max"),
+        ({"u_max": -1.0}, r"u_max\[0\]"),
     ],
 )
 def test_bad_parameters_raise(kwargs, field):

@@ -50,6 +50,11 @@ def test_valid_values_come_back_in_their_working_type():
     (lambda: check_positive("dt", np.nan), r"^dt: must be > 0, got nan$"),
     (lambda: check_positive("dt", "1"), r"^dt: must be > 0, got '1'$"),
     (lambda: check_positive("dt", True), r"^dt: must be > 0, got True$"),
+    (lambda: check_positive("dt", np.inf), r"^dt: must be > 0, got inf$"),
+    (lambda: check_positive("resume_timeout", 0.0, allow_inf=True),
+     r"^resume_timeout: must be > 0 \(inf allowed\), got 0\.0$"),
+    (lambda: check_positive("resume_timeout", np.nan, allow_inf=True),
+     r"^resume_timeout: must be > 0 \(inf allowed\), got nan$"),
     (lambda: check_non_negative("margin", -1), r"^margin: must be >= 0, got -1$"),
     (lambda: check_number("t0", np.inf), r"^t0: must be finite, got inf$"),
     (lambda: check_interval("a", 1.0, 0.0, 1.0, closed="neither"),
@@ -76,6 +81,11 @@ def test_valid_values_come_back_in_their_working_type():
 def test_bad_values_name_the_field_and_the_rule(check, message):
     with pytest.raises(ValueError, match=message):
         check()
+
+
+def test_an_infinite_bound_is_allowed_only_when_asked():
+    assert check_positive("resume_timeout", np.inf, allow_inf=True) == np.inf
+    assert check_positive("resume_timeout", 2, allow_inf=True) == 2.0
 
 
 def test_weights_must_be_non_negative_with_a_positive_sum():

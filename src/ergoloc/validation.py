@@ -19,6 +19,7 @@ Recommended import::
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Mapping
 
@@ -53,11 +54,15 @@ def check_number(name: str, value) -> float:
     return _real(name, value, "finite")
 
 
-def check_positive(name: str, value) -> float:
-    """Return ``value`` as a float if it is a finite number > 0."""
-    x = _real(name, value, "> 0")
+def check_positive(name: str, value, *, allow_inf: bool = False) -> float:
+    """Return ``value`` as a float if it is a finite number > 0 (or ``inf`` with
+    ``allow_inf``: a timeout that waits for ever, an unbounded input)."""
+    if allow_inf and isinstance(value, numbers.Real) and value == math.inf:
+        return math.inf
+    rule = "> 0 (inf allowed)" if allow_inf else "> 0"
+    x = _real(name, value, rule)
     if x <= 0:
-        raise ValueError(f"{name}: must be > 0, got {_show(value)}")
+        raise ValueError(f"{name}: must be {rule}, got {_show(value)}")
     return x
 
 

@@ -75,8 +75,8 @@ def _check_limit(u_max, dim: int) -> np.ndarray:
     if u_max is None:
         return np.full(dim, np.inf)
     arr = np.broadcast_to(np.asarray(u_max, dtype=float), (dim,)).copy()
-    if np.any(np.isnan(arr)) or np.any(arr <= 0):
-        raise ValueError(f"u_max: must be > 0 on every axis, got {arr.tolist()}")
+    for i, bound in enumerate(arr):
+        check_positive(f"u_max[{i}]", float(bound), allow_inf=True)
     return arr
 
 

@@ -47,9 +47,7 @@ class PoseHold:
 
     def __init__(self, pose_timeout: float, resume_timeout: float = math.inf):
         self.pose_timeout = check_positive("pose_timeout", pose_timeout)
-        if not (resume_timeout > 0):  # inf allowed: wait for ever
-            raise ValueError(f"resume_timeout: must be > 0, got {resume_timeout}")
-        self.resume_timeout = float(resume_timeout)
+        self.resume_timeout = check_positive("resume_timeout", resume_timeout, allow_inf=True)
         self.holding = False
         self.holds = 0
 
