@@ -44,6 +44,7 @@ LOCALIZE_COLOR = "#1f4fd1"
 CONTACT_COLOR = "#ff8c00"
 BELIEF_COLOR = "#2ca02c"
 MOVE_COLOR = "#b8860b"
+CHANGE_COLOR = "#17becf"
 PROGRESS_COLOR = "0.35"
 LIKELIHOOD_LABEL = "p(y = 1 | s)"
 # The EID is divided by the 99th percentile of its nonzero cells and coloured by the square

@@ -147,8 +147,11 @@ def plot_error_vs_time(path: str | os.PathLike, t: ArrayLike, translation_error:
     """
     out = output_path(path, STATIC_SUFFIXES)
     time = check.nonempty_times("t", t)
-    marks = {"world moved": (check.times("moves", moves, label="M"), "-"),
-             "change point": (check.times("change_points", change_points, label="C"), ":")}
+    # A change point is placed at the reading where the new pose starts to explain the
+    # data, often within a second of the move: its own colour keeps it visible on top.
+    marks = {"world moved": (check.times("moves", moves, label="M"), "-", layers.MOVE_COLOR),
+             "change point": (check.times("change_points", change_points, label="C"), ":",
+                              layers.CHANGE_COLOR)}
     trans = check.series("translation_error", translation_error, time.size)
     if (trans < 0).any():
         raise ValueError("translation_error: must be >= 0")
@@ -161,9 +164,9 @@ def plot_error_vs_time(path: str | os.PathLike, t: ArrayLike, translation_error:
     for ax, err, limit, label in ((ax_t, trans, limits[0], "translation error"),
                                   (ax_r, rot, limits[1], "rotation error [rad]")):
         ax.plot(time, err, color=layers.LOCALIZE_COLOR, linewidth=1.4, label="error")
-        for name, (times, style) in marks.items():
+        for name, (times, style, color) in marks.items():
             for k, at in enumerate(times):
-                ax.axvline(at, color=layers.MOVE_COLOR, linestyle=style, linewidth=1.2,
+                ax.axvline(at, color=color, linestyle=style, linewidth=1.6,
                            label=name if k == 0 else None)
         layers.finish_error_axes(ax, label, limit)
     ax_r.set_xlabel("time [s]")
