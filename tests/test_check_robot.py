@@ -46,9 +46,17 @@ def stand_in(backend: str):
                          geofence=([0, 0], [1, 1]))
 
 
+def scenario_data(name: str) -> dict:
+    """A bundled scenario as a dict; skips when its backend's extra is not installed."""
+    data = load_scenario(name).model_dump()
+    if data["robot"]["backend"] == "mujoco":
+        pytest.importorskip("mujoco")
+    return data
+
+
 def stage_robot(name: str, **sections):
     """The robot a stage builds for a bundled scenario, with some sections changed."""
-    data = load_scenario(name).model_dump()
+    data = scenario_data(name)
     for section, values in sections.items():
         data[section].update(values)
     rngs = [np.random.default_rng(i) for i in range(3)]
@@ -57,7 +65,7 @@ def stage_robot(name: str, **sections):
 
 def moving_stage_robot(name: str):
     """The stage 2 robot of a bundled scenario whose world moves during the check's steps."""
-    data = load_scenario(name).model_dump()
+    data = scenario_data(name)
     data["localize"]["moves"] = [{"at": 0.1, "theta": [0.7, 0.5, 2.0]}]
     rngs = [np.random.default_rng(i) for i in range(3)]
     return make_robot(scenario_from_dict(data, "x.toml"), "localize", *rngs)
