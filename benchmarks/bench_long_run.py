@@ -35,6 +35,7 @@ import sys
 import time
 
 import numpy as np
+from _steps import rss_mb, timed_steps
 
 from ergoloc.experiments.explore import explore
 from ergoloc.experiments.localize_stepper import LocalizeStepper
@@ -43,13 +44,6 @@ from ergoloc.experiments.scenario import load_scenario
 
 DURATION = 3600.0
 MINUTE = 60.0
-
-
-def rss_mb() -> float:
-    """Resident memory of this process (MB)."""
-    with open("/proc/self/statm") as fh:
-        pages = int(fh.read().split()[1])
-    return pages * 4096 / 2**20
 
 
 def finite(stepper: LocalizeStepper) -> bool:
@@ -63,13 +57,10 @@ def long_run(duration: float) -> dict:
     model = explore(scenario, seed=0, duration=60.0).model
     stepper = LocalizeStepper(scenario, model, seed=0, duration=duration)
     minutes, step_times, step_walls = [], [], []
-    stepper.reset()
     start = time.perf_counter()
-    while not stepper.done:
-        t0, w0 = time.process_time(), time.perf_counter()
-        stepper.step(stepper.control())
-        step_times.append(time.process_time() - t0)
-        step_walls.append(time.perf_counter() - w0)
+    for cpu, wall in timed_steps(stepper):
+        step_times.append(cpu)
+        step_walls.append(wall)
         if stepper.obs.t >= MINUTE * (len(minutes) + 1) - 1e-9 or stepper.done:
             trans, rot = pose_errors(stepper.estimate, scenario.localize.theta)
             minutes.append({"t": round(stepper.obs.t, 6), "rss_mb": rss_mb(),

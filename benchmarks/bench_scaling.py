@@ -26,9 +26,9 @@ Run: ``OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/bench_scaling.py`
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
+from _steps import rss_mb, timed_steps
 
 from ergoloc.experiments.explore import explore
 from ergoloc.experiments.localize_stepper import LocalizeStepper
@@ -42,20 +42,10 @@ RUN_LENGTH = 1800.0
 RUN_MARKS = (60.0, 300.0, 900.0, 1800.0)
 
 
-def _rss_mb() -> float:
-    with open("/proc/self/statm") as fh:
-        return int(fh.read().split()[1]) * 4096 / 2**20
-
-
 def _step_ms(scenario, model, seconds: float) -> float:
     """Median CPU time (ms) of the control steps of one stage-2 run."""
     stepper = LocalizeStepper(scenario, model, seed=0, duration=seconds)
-    stepper.reset()
-    times = []
-    while not stepper.done:
-        start = time.process_time()
-        stepper.step(stepper.control())
-        times.append(time.process_time() - start)
+    times = [cpu for cpu, _ in timed_steps(stepper)]
     stepper.close()
     return 1e3 * float(np.median(times))
 
@@ -87,16 +77,13 @@ def _with_localize(scenario, **fields):
 
 def _run_length(scenario, model) -> dict:
     stepper = LocalizeStepper(scenario, model, seed=0, duration=RUN_LENGTH)
-    stepper.reset()
     rows, times, marks = [], [], list(RUN_MARKS)
-    while not stepper.done:
-        start = time.process_time()
-        stepper.step(stepper.control())
-        times.append(time.process_time() - start)
+    for cpu, _ in timed_steps(stepper):
+        times.append(cpu)
         if stepper.obs.t >= marks[0] - 1e-9 or stepper.done:
             minute = times[-int(round(60.0 / scenario.robot.dt)):]
             rows.append({"t": marks.pop(0), "step_ms_median": 1e3 * float(np.median(minute)),
-                         "step_ms_mean": 1e3 * float(np.mean(minute)), "rss_mb": _rss_mb(),
+                         "step_ms_mean": 1e3 * float(np.mean(minute)), "rss_mb": rss_mb(),
                          "history_size": len(stepper.pf.history)})
             if not marks:
                 break
