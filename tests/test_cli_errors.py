@@ -47,9 +47,10 @@ def write(tmp_path, name, text):
 
 
 def test_every_scenario_problem_is_printed_on_its_own_line(tmp_path):
+    assert "\nsigma2 = 0.01 " in PAPER
     bad = write(tmp_path, "bad.toml", PAPER.replace("radius = 0.10", "radius = -0.1")
                 .replace("dt = 0.05", "dt = -0.05").replace("rate_hz = 20.0", "rate_hz = 0.0")
-                + "\n[explore.learner_options]\nsigma = 0.1\n")
+                .replace("\nsigma2 = 0.01 ", "\nsigma = 0.1 "))
     result = invoke("explore", "--scenario", bad, "--out", "run")
     assert result.exit_code == 2
     assert error_lines(result) == [

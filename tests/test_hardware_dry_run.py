@@ -34,6 +34,7 @@ def hardware_data(backend: str) -> dict:
     data["sensor"].update(mode="collision", false_positive=0.0, false_negative=0.0,
                           min_travel=0.0)  # every sample reported: counts are exact
     data["explore"]["learner"] = "kernel"
+    data["explore"].pop("learner_options")  # the paper's SVM kernel
     data["localize"]["particles"] = 200
     return data
 

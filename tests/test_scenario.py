@@ -122,8 +122,10 @@ def test_dynamics_names_match_the_dynamics_package():
 
 
 def test_optional_keys_override_defaults():
-    text = PAPER_2D.replace('learner = "svm"', 'learner = "gp"\nuniform_weight = 0.3\ngrid = 32\n'
-                            'refit_period = 2.0\n[explore.learner_options]\nlength_scale = 0.05')
+    paper_options = PAPER_2D.index("[explore.learner_options]")
+    text = PAPER_2D[:paper_options] + PAPER_2D[PAPER_2D.index("[localize]"):]
+    text = text.replace('learner = "svm"', 'learner = "gp"\nuniform_weight = 0.3\ngrid = 32\n'
+                        'refit_period = 2.0\n[explore.learner_options]\nlength_scale = 0.05')
     text = text.replace("x0 = [0.1, 0.1]\n", 'x0 = [0.1, 0.1]\nbackend = "mujoco"\n'
                         '[robot.options]\nwalls = false\n', 1)
     s = scenario_from_dict(_parse(text), "inline.toml")
@@ -132,6 +134,16 @@ def test_optional_keys_override_defaults():
     assert s.robot.backend == "mujoco" and s.robot.options == {"walls": False}
     collision = text.replace('mode = "overlap"', 'mode = "collision"')
     assert scenario_from_dict(_parse(collision)).sensor.mode == "collision"
+
+
+def test_planar_overlap_svm_defaults_to_the_narrow_kernel():
+    assert scenario_from_dict(_parse(PAPER_2D)).explore.learner_options == {"sigma2": 0.01}
+    assert load_scenario("l-shape-2d").explore.learner_options == {"sigma2": 0.0025}
+    assert load_scenario("paper-3d").explore.learner_options == {}
+    assert load_scenario("l-shape-2d").with_overrides(learner="kernel").explore \
+        .learner_options == {}
+    sphero = load_scenario("sphero-experiment").with_overrides(learner="svm")
+    assert sphero.explore.learner_options == {}
 
 
 def test_ergodic_section_is_optional():

@@ -107,6 +107,11 @@ overlap sensing: the travel gate (domain units), the model grid (cells per axis,
 the learner options merged under the file's own.  The reasons and the measurements are in
 docs/design-notes.md."""
 
+OVERLAP_LEARNER_DEFAULTS = {"svm": {"sigma2": 0.0025}, "kernel": {}, "gp": {}}
+"""Learner options of planar overlap sensing, merged under the file's own: the SVM's kernel
+variance (sigma^2 in squared domain units; the paper's 0.01 blurs objects 3 cm wide).  The
+scenarios of the paper set the paper's value; the measurements are in docs/design-notes.md."""
+
 DEFAULT_LOCALIZE_UNIFORM_WEIGHT = 0.5
 """Default stage-2 exploration floor ``[localize] uniform_weight`` (see docs/design-notes.md)."""
 
@@ -158,6 +163,15 @@ def _box_inside(inner_lo, inner_hi, lower, upper) -> bool:
 def _collision_2d(mode: str, dim: int) -> bool:
     """Whether the collision defaults apply: collision sensing in a planar domain."""
     return mode == "collision" and dim == 2
+
+
+def _learner_defaults(learner: str, mode: str, dim: int) -> dict:
+    """The options a learner gets under the file's own, by sensor mode and dimension."""
+    if dim != 2:
+        return {}
+    table = (COLLISION_DEFAULTS["learner_options"] if mode == "collision"
+             else OVERLAP_LEARNER_DEFAULTS)
+    return dict(table[learner])
 
 
 def _fmt(values) -> str:
@@ -714,17 +728,15 @@ class Scenario(_Table):
             update["uniform_weight"] = DEFAULT_UNIFORM_WEIGHT[domain.dim]
         if value.grid is None:
             update["grid"] = COLLISION_DEFAULTS["grid"] if collision else DEFAULT_GRID[domain.dim]
-        if collision:
-            defaults = COLLISION_DEFAULTS["learner_options"][value.learner]
+        if sensor is not None:
+            defaults = _learner_defaults(value.learner, sensor.mode, domain.dim)
             update["learner_options"] = {**defaults, **value.learner_options}
         return value.model_copy(update=update)
 
     def learner_defaults(self, learner: str) -> dict:
-        """The options a learner gets when the file sets none: its collision defaults with
-        collision sensing in 2-D, else none."""
-        if _collision_2d(self.sensor.mode, self.dim):
-            return dict(COLLISION_DEFAULTS["learner_options"][learner])
-        return {}
+        """The options a learner gets when the file sets none: in 2-D those of the sensor
+        mode (:data:`COLLISION_DEFAULTS`, :data:`OVERLAP_LEARNER_DEFAULTS`), in 3-D none."""
+        return _learner_defaults(learner, self.sensor.mode, self.dim)
 
     @model_validator(mode="after")
     def _consistent(self):
