@@ -7,6 +7,7 @@ from scipy.spatial import ConvexHull
 
 from ergoloc.dynamics import DYNAMICS_NAMES
 from ergoloc.experiments.bundled import bundled_names, resolve_scenario
+from ergoloc.experiments.explore_stepper import ExploreStepper
 from ergoloc.experiments.options import robot_options
 from ergoloc.experiments.scenario import (
     RobotConfig,
@@ -144,6 +145,9 @@ def test_planar_overlap_svm_defaults_to_the_narrow_kernel():
         .learner_options == {}
     sphero = load_scenario("sphero-experiment").with_overrides(learner="svm")
     assert sphero.explore.learner_options == {}
+    # The default reaches the stage-1 estimator.
+    assert ExploreStepper(load_scenario("l-shape-2d"), seed=0).estimator.sigma2 == 0.0025
+    assert ExploreStepper(load_scenario("paper-2d"), seed=0).estimator.sigma2 == 0.01
 
 
 def test_ergodic_section_is_optional():
