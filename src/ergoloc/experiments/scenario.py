@@ -169,7 +169,7 @@ def _learner_defaults(learner: str, mode: str, dim: int) -> dict:
     """The options a learner gets under the file's own, by sensor mode and dimension."""
     if dim != 2:
         return {}
-    table = (COLLISION_DEFAULTS["learner_options"] if mode == "collision"
+    table = (COLLISION_DEFAULTS["learner_options"] if _collision_2d(mode, dim)
              else OVERLAP_LEARNER_DEFAULTS)
     return dict(table[learner])
 
