@@ -353,6 +353,24 @@ def test_unknown_option_keys_are_rejected_at_load(tables, problems):
     assert info.value.problems == tuple(f"o.toml: {p}" for p in problems)
 
 
+@pytest.mark.parametrize("tables, problem", [
+    ({"explore": {"learner_options": {"sigma2": -0.01}}},
+     "explore.learner_options.sigma2: must be > 0, got -0.01"),
+    ({"explore": {"learner_options": {"cv": 1}}},
+     "explore.learner_options.cv: must be an integer >= 2, got 1"),
+    ({"explore": {"learner": "kernel", "learner_options": {"prior_a": 0.0}}},
+     "explore.learner_options.prior_a: must be > 0, got 0.0"),
+    ({"explore": {"learner": "kernel", "learner_options": {"shape": [4]}}},
+     "explore.learner_options.shape: must be 2 ints >= 1 (image convention), got [4]"),
+    ({"explore": {"learner": "gp", "learner_options": {"amplitude_bounds": [2.0, 1.0]}}},
+     "explore.learner_options.amplitude_bounds: must be a pair 0 < low < high, got [2.0, 1.0]"),
+])
+def test_bad_learner_option_values_are_rejected_at_load(tables, problem):
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(_with_tables(tables), "o.toml")
+    assert info.value.problems == (f"o.toml: {problem}",)
+
+
 @pytest.mark.parametrize("backend", ["mujoco", "sphero", "ros"])
 def test_every_robot_option_of_a_backend_is_a_constructor_parameter(backend):
     accepted = robot_options(backend)

@@ -8,7 +8,8 @@ estimator's parameter names), less those a run fills in from the rest of the
 scenario.  A robot parameter annotated with a dataclass (e.g. the MuJoCo
 robot's ``collision``, a :class:`~ergoloc.world.physics.collision.CollisionConfig`
 or a mapping) takes a sub-table whose keys are checked against the
-dataclass fields.  Values are checked when the robot or learner is built.
+dataclass fields.  A learner's values are checked at load time too, by the
+estimator's own ``check_params``; a robot's when the robot is built.
 
 Each function returns the problems found as ``(location, message)`` pairs,
 the location a tuple of keys inside the table.
@@ -25,7 +26,7 @@ import inspect
 import typing
 from collections.abc import Mapping
 
-from ergoloc.models import learner_parameters
+from ergoloc.models import learner_parameters, make_model
 
 #: Robot constructor parameters a run fills in from the scenario, by backend.
 SUPPLIED_TO_ROBOT = {
@@ -112,3 +113,18 @@ def learner_option_problems(learner: str, options: Mapping) -> list[Problem]:
     allowed = [p for p in learner_parameters(learner) if p not in SUPPLIED_TO_LEARNER]
     return [((key,), f"unknown option of learner {learner!r}; allowed: {', '.join(allowed)}")
             for key in options if key not in allowed]
+
+
+def learner_value_problems(learner: str, lower, upper, options: Mapping) -> list[Problem]:
+    """The first bad value of ``[explore.learner_options]`` (keys known), by the learner's rules.
+
+    The estimator is built on the domain box ``lower, upper`` and checks its
+    parameters as its ``fit`` would (:meth:`~ergoloc.models.base.ContactModel.check_params`);
+    the error, ``name: rule``, is placed at ``name`` when that is an option of the table.
+    """
+    try:
+        make_model(learner, lower, upper, **options).check_params()
+    except ValueError as err:
+        name, _, rule = str(err).partition(": ")
+        return [((name,), rule) if name in options else ((), str(err))]
+    return []

@@ -61,7 +61,11 @@ from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from ergoloc.dynamics import ControlAffine, make_dynamics
 from ergoloc.experiments.bundled import resolve_scenario
-from ergoloc.experiments.options import learner_option_problems, robot_option_problems
+from ergoloc.experiments.options import (
+    learner_option_problems,
+    learner_value_problems,
+    robot_option_problems,
+)
 from ergoloc.localization.filter_settings import FilterSettings
 from ergoloc.names import BACKENDS, DYNAMICS, LEARNERS, SENSOR_MODES, SIMULATED_BACKENDS
 from ergoloc.validation import (
@@ -476,9 +480,9 @@ class ExploreConfig(_Table):
     """Cells per axis of the frozen model's grid; if absent 64 in 2-D, 24 in 3-D
     (``DEFAULT_GRID``), 128 with collision sensing in 2-D (``COLLISION_DEFAULTS``)."""
     learner_options: dict[str, Any] = Field(default_factory=dict)
-    """Parameters of the learner, checked against its parameter names when the file is
-    loaded; with collision sensing they are merged over the learner's collision defaults
-    (``COLLISION_DEFAULTS``)."""
+    """Parameters of the learner, their names and values checked when the file is loaded
+    (the values by the estimator's ``check_params``); merged over the learner's defaults of
+    the sensor mode in 2-D (``COLLISION_DEFAULTS``, ``OVERLAP_LEARNER_DEFAULTS``)."""
 
     @field_validator("learner_options")
     @classmethod
@@ -731,6 +735,11 @@ class Scenario(_Table):
         if sensor is not None:
             defaults = _learner_defaults(value.learner, sensor.mode, domain.dim)
             update["learner_options"] = {**defaults, **value.learner_options}
+            options = update["learner_options"]
+            problems = learner_value_problems(value.learner, domain.lower, domain.upper, options)
+            _raise_option_problems("explore", [(("learner_options", *loc), message)
+                                               for loc, message in problems],
+                                   {"learner_options": options})
         return value.model_copy(update=update)
 
     def learner_defaults(self, learner: str) -> dict:

@@ -162,6 +162,19 @@ class ContactModel(ClassifierMixin, BaseEstimator):
         """Most likely reading, int array of shape ``(N,)`` (1 where p(y=1|s) >= 0.5)."""
         return (self.contact_likelihood(X) >= 0.5).astype(int)
 
+    def check_params(self):
+        """Check the constructor parameters, as :meth:`fit` does first; returns ``self``.
+
+        Lets a caller report a bad value before any reading exists (a scenario
+        file is checked when it is loaded).
+
+        Raises
+        ------
+        ValueError
+            ``name: rule, got value`` for the first parameter that breaks its rule.
+        """
+        raise NotImplementedError  # pragma: no cover - abstract
+
     def _likelihood(self, X: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         """p(y = 1 | s) of the fitted discriminative model at checked ``X (N, v)``, ``(N,)``."""
         raise NotImplementedError

@@ -88,8 +88,8 @@ class GPContactModel(ContactModel):
         self.resolution = resolution
         self.random_state = random_state
 
-    def fit(self, X, y):
-        """Fit the classifier to samples ``X (N, v)``, ``y (N,)`` in {0, 1}; returns ``self``."""
+    def check_params(self):
+        """Check the constructor parameters (see :meth:`ContactModel.check_params`)."""
         check_positive("length_scale", self.length_scale)
         check_positive("amplitude", self.amplitude)
         check_integer("max_samples", self.max_samples, 2)
@@ -99,6 +99,12 @@ class GPContactModel(ContactModel):
             bounds = getattr(self, name)
             if not (len(bounds) == 2 and 0.0 < bounds[0] < bounds[1]):
                 raise ValueError(f"{name}: must be a pair 0 < low < high, got {bounds!r}")
+        as_generator(self.random_state)
+        return self
+
+    def fit(self, X, y):
+        """Fit the classifier to samples ``X (N, v)``, ``y (N,)`` in {0, 1}; returns ``self``."""
+        self.check_params()
         rng = as_generator(self.random_state)
         X, y = self._start_fit(X, y)
         self.gpc_, self.n_train_ = None, 0

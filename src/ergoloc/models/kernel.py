@@ -137,7 +137,13 @@ class KernelContactModel(ContactModel):
         """Analytic dp/ds at ``X (N, v)`` inside the box, shape ``(N, v)``, per domain unit."""
         return interpolate(self._smoothed()[1], self.lower_, self.upper_, X)
 
-    def _reset(self) -> None:
+    def check_params(self):
+        """Check the constructor parameters (see :meth:`ContactModel.check_params`)."""
+        self._checked_grid()
+        return self
+
+    def _checked_grid(self) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+        """The checked box ``lower, upper (v,)`` and cells per axis; checks every parameter."""
         check_positive("bandwidth", self.bandwidth)
         check_positive("prior_a", self.prior_a)
         check_positive("prior_b", self.prior_b)
@@ -147,10 +153,12 @@ class KernelContactModel(ContactModel):
         shape = (DEFAULT_CELLS,) * v if self.shape is None else tuple(self.shape)
         if len(shape) != v or not all(isinstance(n, numbers.Integral) and n >= 1 for n in shape):
             raise ValueError(f"shape: must be {v} ints >= 1 (image convention), got {self.shape!r}")
-        self.lower_, self.upper_ = lower, upper
-        self.shape_ = tuple(int(n) for n in shape)
+        return lower, upper, tuple(int(n) for n in shape)
+
+    def _reset(self) -> None:
+        self.lower_, self.upper_, self.shape_ = self._checked_grid()
         self.classes_ = CLASSES
-        self.n_features_in_ = v
+        self.n_features_in_ = self.lower_.size
         self.counts_ = np.zeros(self.shape_)
         self.contacts_ = np.zeros(self.shape_)
         self.n_samples_seen_ = 0

@@ -140,13 +140,7 @@ class SVMContactModel(ContactModel):
         -------
         self
         """
-        check_positive("sigma2", self.sigma2)
-        check_positive("C", self.C)
-        check_integer("cv", self.cv, 2)
-        check_integer("max_samples", self.max_samples, 2)
-        if self.resolution is not None:
-            check_positive("resolution", self.resolution)
-        check_choice("class_weight", self.class_weight, ("balanced", None))
+        self.check_params()
         rng = as_generator(self.random_state)
         X, y = self._start_fit(X, y)
         self.gamma_ = sigma2_to_gamma(self.sigma2)
@@ -173,6 +167,18 @@ class SVMContactModel(ContactModel):
         self.support_vectors_ = self.svc_.support_vectors_
         self.dual_coef_ = self.svc_.dual_coef_[0]
         self.intercept_ = float(self.svc_.intercept_[0])
+        return self
+
+    def check_params(self):
+        """Check the constructor parameters (see :meth:`ContactModel.check_params`)."""
+        check_positive("sigma2", self.sigma2)
+        check_positive("C", self.C)
+        check_integer("cv", self.cv, 2)
+        check_integer("max_samples", self.max_samples, 2)
+        if self.resolution is not None:
+            check_positive("resolution", self.resolution)
+        check_choice("class_weight", self.class_weight, ("balanced", None))
+        as_generator(self.random_state)
         return self
 
     def _svc(self) -> SVC:
