@@ -122,3 +122,21 @@ def test_empty_environment():
 def test_bad_input_raises(make, message):
     with pytest.raises(ValueError, match=message):
         make()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_object_distances_are_each_objects_signed_distance_and_survive_a_move(dim):
+    shapes = ([Circle([0.3, 0.3], 0.1), Rectangle([0.7, 0.6], [0.2, 0.1], 0.4)] if dim == 2
+              else [Sphere([0.3, 0.3, 0.3], 0.1), Box([0.7, 0.6, 0.5], [0.2, 0.1, 0.3])])
+    env = Environment(shapes)
+    rng = np.random.default_rng(4)
+    pts = rng.uniform(0.0, 1.0, (50, dim))
+    d = env.object_distances(pts)
+    assert d.shape == (2, 50)
+    np.testing.assert_allclose(d[1], shapes[1].signed_distance(pts))
+    np.testing.assert_allclose(d.min(axis=0), env.signed_distance(pts))
+    theta = [0.1, -0.05, 0.7] if dim == 2 else [0.1, -0.05, 0.02, 0.3, -0.2, 0.5]
+    moved = MovedEnvironment(env, theta, np.full(dim, 0.5))
+    np.testing.assert_allclose(moved.object_distances(pts), env.object_distances(
+        moved.to_model(pts)))
+    assert Environment([], dim=dim).object_distances(pts).shape == (0, 50)

@@ -326,7 +326,5 @@ def _nearby_object(environment, positions: np.ndarray, margin: float) -> np.ndar
         return np.zeros(0, dtype=int)
     if margin <= 0:
         return environment.object_index(positions)
-    env = getattr(environment, "as_environment", lambda: environment)()
-    distances = np.stack([shape.signed_distance(positions) for shape in env])
-    near = distances <= margin
+    near = environment.object_distances(positions) <= margin
     return np.where(near.any(axis=0), np.argmax(near, axis=0), -1)

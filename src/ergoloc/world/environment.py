@@ -119,6 +119,14 @@ class Environment(_Queries):
             out = np.minimum(out, s.signed_distance(p))
         return out
 
+    def object_distances(self, points) -> np.ndarray:
+        """Signed distance of points ``(N, dim)`` to each object, ``(n_objects, N)``."""
+        p = as_points(points, self.dim)
+        out = np.empty((len(self), len(p)))
+        for i, s in enumerate(self.shapes):
+            out[i] = s.signed_distance(p)
+        return out
+
     def object_index(self, points) -> np.ndarray:
         """Index of the first object containing each point, -1 in free space, int ``(N,)``."""
         p = as_points(points, self.dim)
@@ -190,6 +198,11 @@ class MovedEnvironment(_Queries):
     def signed_distance(self, points) -> np.ndarray:
         """Signed distance of W points ``(N, v)`` to the moved objects, ``(N,)``."""
         return self.environment.signed_distance(self.to_model(points))
+
+    def object_distances(self, points) -> np.ndarray:
+        """Signed distance of W points ``(N, v)`` to each moved object, ``(n_objects, N)``
+        (a rigid move keeps distances)."""
+        return self.environment.object_distances(self.to_model(points))
 
     def object_index(self, points) -> np.ndarray:
         """Index of the moved object containing each W point, -1 in free space, ``(N,)``."""
