@@ -78,7 +78,7 @@ def _probability(values, box, mx, my):
 @_jit
 def _noisy(p, fp, gain):
     """P(y = 1) of a noisy reading, the loop form of
-    :func:`ergoloc.world.sensor.reading_probability` (``gain = 1 - fp - fn``)."""
+    :func:`ergoloc.noise.reading_probability` (``gain = 1 - fp - fn``)."""
     return fp + gain * p
 
 

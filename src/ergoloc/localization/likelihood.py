@@ -40,9 +40,9 @@ from ergoloc.localization.backends import PARALLEL_WORK, compiled, use_compiled
 from ergoloc.localization.measurement import check_model, model_dim, model_probability
 from ergoloc.models.base import check_points
 from ergoloc.models.grid import GridModel
+from ergoloc.noise import contact_gain, reading_probability
 from ergoloc.validation import check_integer, check_interval, check_noise_rates
 from ergoloc.world import transform, transform3
-from ergoloc.world.sensor import contact_gain, reading_probability
 
 #: Per model dimension v: the pose dimension k and ``g(theta)^{-1} s``.
 POSE_MAPS = {2: (3, transform.inverse), 3: (6, transform3.inverse)}

@@ -39,6 +39,7 @@ import numpy as np
 from ergoloc.grids import as_box, grid_points
 from ergoloc.models.base import check_points
 from ergoloc.models.interp import interpolate
+from ergoloc.noise import contact_gain, contact_probability
 from ergoloc.validation import check_array, check_interval, check_noise_rates
 
 #: Version of the ``model.npz`` layout written by :meth:`GridModel.save`.
@@ -147,10 +148,10 @@ class GridModel:
         fp, fn = check_noise_rates(false_positive, false_negative)
         if fp == 0.0 and fn == 0.0:
             return self
-        raw = (self._values - fp) / (1.0 - fp - fn)
+        raw = contact_probability(self._values, fp, fn)
         values = np.clip(raw, 0.0, 1.0)
         inside = (raw > 0.0) & (raw < 1.0)
-        gradient = np.where(inside[..., None], self._gradient / (1.0 - fp - fn), 0.0)
+        gradient = np.where(inside[..., None], self._gradient / contact_gain(fp, fn), 0.0)
         metadata = {**self.metadata, "denoised": {"false_positive": fp, "false_negative": fn}}
         return GridModel(values, gradient, self._lower, self._upper, scenario=self._scenario,
                          learner=self._learner, metadata=metadata,

@@ -27,34 +27,8 @@ from __future__ import annotations
 import numpy as np
 
 from ergoloc.names import SENSOR_MODES
+from ergoloc.noise import reading_probability
 from ergoloc.validation import check_choice, check_noise_rates, check_positive
-
-
-def contact_gain(false_positive: float, false_negative: float) -> float:
-    """``1 - fp - fn``: how much of the contact probability a noisy reading shows.
-
-    It is ``d P(y = 1) / d p``, the factor the noise puts on every derivative
-    of the reading probability.
-    """
-    return 1.0 - false_positive - false_negative
-
-
-def reading_probability(p, false_positive: float, false_negative: float):
-    """Probability of a contact reading where the contact probability is ``p``.
-
-    Parameters
-    ----------
-    p : float or ndarray
-        Probability that the sensing point is in contact.
-    false_positive, false_negative : float
-        The noise rates (see :func:`ergoloc.validation.check_noise_rates`).
-
-    Returns
-    -------
-    float or ndarray
-        ``fp + (1 - fp - fn) p``, the shape of ``p``.
-    """
-    return false_positive + contact_gain(false_positive, false_negative) * p
 
 
 class ContactSensor:

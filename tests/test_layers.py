@@ -1,0 +1,71 @@
+"""The import rules of docs/architecture.md hold in the source tree."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+import ergoloc
+
+SRC = Path(ergoloc.__file__).parent
+#: Every package may import these floors (and the package's version).
+SHARED = {"names", "validation", "noise", "__version__"}
+BELOW_EXPERIMENTS = {"grids", "ergodic", "dynamics", "world", "models", "localization",
+                     "baselines", "viz"}
+#: Package -> the ergoloc modules it may import (a dotted entry allows that module only).
+ALLOWED = {
+    "names": set(),
+    "validation": set(),
+    "noise": set(),
+    "grids": set(),
+    "ergodic": {"grids"},
+    "dynamics": set(),
+    "world": {"grids", "dynamics"},
+    "models": {"grids"},
+    "localization": {"grids", "world.transform", "world.transform3", "models"},
+    "baselines": {"grids", "dynamics"},
+    "viz": {"grids", "world", "models", "localization"},
+    "experiments": BELOW_EXPERIMENTS,
+    "cli": {"experiments", "viz"},
+    "envs": BELOW_EXPERIMENTS | {"experiments"},
+}
+
+
+def _package(path: Path) -> str:
+    rel = path.relative_to(SRC)
+    return rel.parts[0].removesuffix(".py")
+
+
+def _imports(path: Path):
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            for alias in node.names:  # what is imported: a module or a name of one
+                yield node.lineno, f"{node.module}.{alias.name}"
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                yield node.lineno, alias.name
+
+
+def _allowed(package: str, target: str) -> bool:
+    top = target.split(".")[0]
+    if top == package or top in SHARED:
+        return True
+    return any(target == rule or target.startswith(rule + ".") for rule in ALLOWED[package])
+
+
+FILES = sorted(p for p in SRC.rglob("*.py")
+               if _package(p) not in ("__init__", "__main__"))
+
+
+def test_every_package_of_the_tree_has_a_rule():
+    assert {_package(p) for p in FILES} == set(ALLOWED)
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(SRC)))
+def test_a_module_imports_only_what_its_layer_allows(path):
+    package = _package(path)
+    wrong = [f"line {line}: {module}" for line, module in _imports(path)
+             if module.startswith("ergoloc.")
+             and not _allowed(package, module.removeprefix("ergoloc."))]
+    assert not wrong, f"{package} may import {sorted(ALLOWED[package] | SHARED)}; got {wrong}"
