@@ -26,6 +26,7 @@ Recommended import::
 from __future__ import annotations
 
 import csv
+import dataclasses
 import itertools
 import math
 from collections.abc import Callable
@@ -241,7 +242,7 @@ def summarize(rows: list[dict], controllers, stage: str, *, first_seed: int,
     out: dict = {"layouts": len(layouts), "first_seed": first_seed,
                  "last_seed": first_seed + len(layouts) - 1, "stage": stage,
                  "controllers": list(controllers),
-                 "generator": {k: getattr(options, k) for k in options.__dataclass_fields__},
+                 "generator": dataclasses.asdict(options),
                  "per_controller": {c: _controller_summary(rs, stage) for c, rs in per.items()}}
     first = out["per_controller"][controllers[0]]
     out["success_rate"] = first.get("success_rate")
