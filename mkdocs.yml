@@ -27,6 +27,7 @@ nav:
       - ergoloc.grids: reference/api/grids.md
       - ergoloc.names: reference/api/names.md
       - ergoloc.validation: reference/api/validation.md
+      - ergoloc.noise: reference/api/noise.md
       - ergoloc.ergodic: reference/api/ergodic.md
       - ergoloc.dynamics: reference/api/dynamics.md
       - ergoloc.world: reference/api/world.md
