@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from ergoloc.grids import grid_points
+from ergoloc.world import transform3
 from ergoloc.world.environment import Environment, MovedEnvironment
 from ergoloc.world.shapes import Box, Circle, Ellipse, Polygon, Rectangle, Sphere
 from ergoloc.world.transform import apply
@@ -136,7 +137,12 @@ def test_object_distances_are_each_objects_signed_distance_and_survive_a_move(di
     np.testing.assert_allclose(d[1], shapes[1].signed_distance(pts))
     np.testing.assert_allclose(d.min(axis=0), env.signed_distance(pts))
     theta = [0.1, -0.05, 0.7] if dim == 2 else [0.1, -0.05, 0.02, 0.3, -0.2, 0.5]
-    moved = MovedEnvironment(env, theta, np.full(dim, 0.5))
-    np.testing.assert_allclose(moved.object_distances(pts), env.object_distances(
-        moved.to_model(pts)))
+    moved = MovedEnvironment(env, theta, np.full(dim, 0.5)).object_distances(pts)
+    if dim == 2:  # against the shapes moved into W
+        reference = env.transformed(theta, [0.5, 0.5]).object_distances(pts)
+    else:  # the distance to the moved sphere's centre, less its radius
+        centre = transform3.apply(theta, np.array([[0.3, 0.3, 0.3]]), np.full(3, 0.5))[0]
+        reference = np.linalg.norm(pts - centre, axis=1) - 0.1
+        moved = moved[0]
+    np.testing.assert_allclose(moved, reference, atol=1e-12)
     assert Environment([], dim=dim).object_distances(pts).shape == (0, 50)

@@ -1,4 +1,7 @@
-"""The import rules of docs/architecture.md hold in the source tree."""
+"""The import rules of docs/architecture.md hold in the source tree.
+
+:data:`ALLOWED` is that page's table of allowed imports; keep the two the same.
+"""
 
 import ast
 from pathlib import Path
@@ -36,12 +39,22 @@ def _package(path: Path) -> str:
     return rel.parts[0].removesuffix(".py")
 
 
+def _absolute(path: Path, node: ast.ImportFrom) -> str:
+    """The module an ``import from`` names, a relative one resolved against ``path``."""
+    if node.level == 0:
+        return node.module or ""
+    parts = ("ergoloc", *path.relative_to(SRC).with_suffix("").parts)
+    base = parts[:len(parts) - node.level]
+    return ".".join((*base, node.module) if node.module else base)
+
+
 def _imports(path: Path):
     tree = ast.parse(path.read_text())
     for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+        if isinstance(node, ast.ImportFrom):
+            module = _absolute(path, node)
             for alias in node.names:  # what is imported: a module or a name of one
-                yield node.lineno, f"{node.module}.{alias.name}"
+                yield node.lineno, f"{module}.{alias.name}"
         elif isinstance(node, ast.Import):
             for alias in node.names:
                 yield node.lineno, alias.name
@@ -49,9 +62,16 @@ def _imports(path: Path):
 
 def _allowed(package: str, target: str) -> bool:
     top = target.split(".")[0]
-    if top == package or top in SHARED:
+    if top == package or (top in SHARED and package != "names"):
         return True
     return any(target == rule or target.startswith(rule + ".") for rule in ALLOWED[package])
+
+
+def test_relative_imports_are_resolved_and_checked():
+    node = ast.parse("from ..experiments import scenario").body[0]
+    assert _absolute(SRC / "models" / "grid.py", node) == "ergoloc.experiments"
+    assert not _allowed("models", "experiments.scenario")
+    assert not _allowed("names", "validation.check_positive")  # names imports nothing
 
 
 FILES = sorted(p for p in SRC.rglob("*.py")

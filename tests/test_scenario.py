@@ -8,7 +8,7 @@ from scipy.spatial import ConvexHull
 from ergoloc.dynamics import DYNAMICS_NAMES
 from ergoloc.experiments.bundled import bundled_names, resolve_scenario
 from ergoloc.experiments.explore_stepper import ExploreStepper
-from ergoloc.experiments.options import robot_options
+from ergoloc.experiments.options import learner_value_problems, robot_options
 from ergoloc.experiments.scenario import (
     RobotConfig,
     Scenario,
@@ -364,6 +364,14 @@ def test_unknown_option_keys_are_rejected_at_load(tables, problems):
      "explore.learner_options.shape: must be 2 ints >= 1 (image convention), got [4]"),
     ({"explore": {"learner": "gp", "learner_options": {"amplitude_bounds": [2.0, 1.0]}}},
      "explore.learner_options.amplitude_bounds: must be a pair 0 < low < high, got [2.0, 1.0]"),
+    ({"explore": {"learner": "gp", "learner_options": {"amplitude_bounds": 5}}},
+     "explore.learner_options.amplitude_bounds: must have shape (2,), got shape ()"),
+    ({"explore": {"learner": "gp", "learner_options": {"optimize": "yes"}}},
+     "explore.learner_options.optimize: must be true or false, got 'yes'"),
+    ({"explore": {"learner": "kernel", "learner_options": {"shape": 4}}},
+     "explore.learner_options.shape: must be 2 ints >= 1 (image convention), got 4"),
+    ({"explore": {"learner": "kernel", "learner_options": {"shape": [True, 4]}}},
+     "explore.learner_options.shape: must be 2 ints >= 1 (image convention), got [True, 4]"),
 ])
 def test_bad_learner_option_values_are_rejected_at_load(tables, problem):
     with pytest.raises(ScenarioError) as info:
@@ -481,3 +489,9 @@ def test_a_learner_override_brings_that_learners_own_defaults():
     kernel = sphero.with_overrides(learner="svm").with_overrides(learner="kernel")
     assert kernel.explore.learner_options == sphero.explore.learner_options
     assert sphero.with_overrides(learner="kernel") is sphero
+
+
+def test_a_learner_error_outside_the_table_is_placed_at_the_table():
+    assert learner_value_problems("kernel", [0.0, 0.0], [1.0, -1.0], {"bandwidth": 0.05}) == [
+        ((), "bounds: must be lower < upper on every axis, got lower=[0.0, 0.0] upper=[1.0, -1.0]")]
+    assert learner_value_problems("svm", [0.0, 0.0], [1.0, 1.0], {"sigma2": 0.01}) == []

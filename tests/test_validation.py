@@ -10,6 +10,7 @@ from ergoloc.validation import (
     check_bounded,
     check_box,
     check_choice,
+    check_flag,
     check_generator,
     check_integer,
     check_interval,
@@ -35,6 +36,7 @@ def test_valid_values_come_back_in_their_working_type():
     assert check_noise_rates(0.1, 0.2) == (0.1, 0.2)
     assert check_integer("seed", np.int64(4)) == 4
     assert check_choice("mode", "overlap", ("overlap", "collision")) == "overlap"
+    assert check_flag("optimize", False) is False
     rng = np.random.default_rng(0)
     assert check_generator("rng", rng) is rng
     np.testing.assert_array_equal(check_array("x", [1, 2], (2,)), [1.0, 2.0])
@@ -67,6 +69,8 @@ def test_valid_values_come_back_in_their_working_type():
     (lambda: check_integer("n", 0, 1), r"^n: must be an integer >= 1, got 0$"),
     (lambda: check_choice("mode", "sonar", ("overlap", "collision")),
      r"^mode: must be one of overlap, collision, got 'sonar'$"),
+    (lambda: check_flag("optimize", "yes"), r"^optimize: must be true or false, got 'yes'$"),
+    (lambda: check_flag("optimize", 1), r"^optimize: must be true or false, got 1$"),
     (lambda: check_generator("rng", 3), r"^rng: must be a numpy.random.Generator, got int$"),
     (lambda: check_text("cmd_topic", ""), r"^cmd_topic: must be a non-empty string, got ''$"),
     (lambda: check_text("cmd_topic", 3), r"^cmd_topic: must be a non-empty string, got 3$"),

@@ -144,6 +144,13 @@ def check_event_times(name: str, times, end: float | None = None, key: str = "")
     return out
 
 
+def check_flag(name: str, value) -> bool:
+    """Return ``value`` if it is a bool (``true`` or ``false`` in a scenario file)."""
+    if not isinstance(value, bool):
+        raise ValueError(f"{name}: must be true or false, got {_show(value)}")
+    return value
+
+
 def check_choice(name: str, value, choices):
     """Return ``value`` if it is one of ``choices``."""
     if value not in choices:

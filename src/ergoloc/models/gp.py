@@ -35,7 +35,7 @@ from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
 from ergoloc.models.base import ContactModel, as_generator
 from ergoloc.models.sampling import compress_samples
-from ergoloc.validation import check_integer, check_positive
+from ergoloc.validation import check_array, check_flag, check_integer, check_positive
 
 #: Finite-difference step of the gradient, as a fraction of the length scale.
 FD_RELATIVE_STEP = 1e-3
@@ -95,9 +95,11 @@ class GPContactModel(ContactModel):
         check_integer("max_samples", self.max_samples, 2)
         if self.resolution is not None:
             check_positive("resolution", self.resolution)
+        check_flag("optimize", self.optimize)
         for name in ("length_scale_bounds", "amplitude_bounds"):
             bounds = getattr(self, name)
-            if not (len(bounds) == 2 and 0.0 < bounds[0] < bounds[1]):
+            low, high = check_array(name, bounds, (2,))
+            if not 0.0 < low < high:
                 raise ValueError(f"{name}: must be a pair 0 < low < high, got {bounds!r}")
         as_generator(self.random_state)
         return self

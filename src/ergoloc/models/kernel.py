@@ -39,6 +39,7 @@ Recommended import::
 from __future__ import annotations
 
 import numbers
+from collections.abc import Sequence
 
 import numpy as np
 from scipy.ndimage import gaussian_filter
@@ -150,8 +151,10 @@ class KernelContactModel(ContactModel):
         check_choice("outside", self.outside, ("error", "ignore"))
         lower, upper = as_box(self.lower, self.upper)
         v = lower.size
-        shape = (DEFAULT_CELLS,) * v if self.shape is None else tuple(self.shape)
-        if len(shape) != v or not all(isinstance(n, numbers.Integral) and n >= 1 for n in shape):
+        shape = (DEFAULT_CELLS,) * v if self.shape is None else self.shape
+        if not (isinstance(shape, Sequence | np.ndarray) and len(shape) == v
+                and all(isinstance(n, numbers.Integral) and not isinstance(n, bool) and n >= 1
+                        for n in shape)):
             raise ValueError(f"shape: must be {v} ints >= 1 (image convention), got {self.shape!r}")
         return lower, upper, tuple(int(n) for n in shape)
 

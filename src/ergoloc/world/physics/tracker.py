@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ergoloc.validation import check_interval, check_non_negative, check_positive
+from ergoloc.validation import check_flag, check_interval, check_non_negative, check_positive
 
 
 @dataclass(frozen=True)
@@ -88,8 +88,7 @@ class TrackerConfig:
         check_interval("tracker.alpha", self.alpha, 0.0, 1.0, closed="right")
         if self.beta is not None:
             check_interval("tracker.beta", self.beta, 0.0, 2.0)
-        if not isinstance(self.predict, bool):
-            raise ValueError(f"tracker.predict: must be true or false, got {self.predict!r}")
+        check_flag("tracker.predict", self.predict)
 
     @property
     def beta_value(self) -> float:
