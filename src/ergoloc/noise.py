@@ -9,8 +9,8 @@ with the false-positive rate ``fp = P(y = 1 | no contact)`` and the
 false-negative rate ``fn = P(y = 0 | contact)``, each in [0, 1) with
 ``fp + fn < 1`` (:func:`ergoloc.validation.check_noise_rates`).  The sensor
 draws its readings with it, the stage-2 likelihood and its information
-density evaluate it, a learner of noisy readings calibrates through it and
-a frozen model is turned back into a contact probability by its inverse.
+density evaluate it, and a frozen model, learned from noisy readings, is
+turned back into a contact probability by its inverse.
 This module is the one place of the formula; like :mod:`ergoloc.validation`
 every layer may import it.
 
