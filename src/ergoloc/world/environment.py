@@ -113,11 +113,7 @@ class Environment(_Queries):
 
     def signed_distance(self, points) -> np.ndarray:
         """Minimum signed distance over the objects, ``(N,)`` (``+inf`` if there are none)."""
-        p = as_points(points, self.dim)
-        out = np.full(len(p), np.inf)
-        for s in self.shapes:
-            out = np.minimum(out, s.signed_distance(p))
-        return out
+        return self.object_distances(points).min(axis=0, initial=np.inf)
 
     def object_distances(self, points) -> np.ndarray:
         """Signed distance of points ``(N, dim)`` to each object, ``(n_objects, N)``."""
