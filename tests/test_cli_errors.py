@@ -117,7 +117,7 @@ def test_a_failure_while_writing_removes_the_half_written_run(tmp_path, monkeypa
     def disk_full(*args):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(explore_module, "_explore_figures", disk_full)
+    monkeypatch.setattr(explore_module, "explore_figures", disk_full)
     result = invoke("explore", "--scenario", "paper-2d", "--out", "run", "--duration", "1",
                     "--learner", "kernel")
     assert result.exit_code == 3

@@ -391,6 +391,7 @@ def demo_command(
     from rich.console import Console
 
     from ergoloc.experiments.demo import run_demo
+    from ergoloc.experiments.figure_workers import default_workers
 
     bars: dict = {}
     with contextlib.ExitStack() as stack:
@@ -400,7 +401,7 @@ def demo_command(
             bars[stage](step, steps)
 
         summary = run_demo(out, scenario=scenario, seed=seed, overwrite=overwrite,
-                           progress=progress)
+                           progress=progress, workers=default_workers())
     Console().print(demo_table(summary))
     typer.echo(f"wrote {out or DEMO_OUT}")
 

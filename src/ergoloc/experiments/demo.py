@@ -7,6 +7,9 @@ localizes the moved environment with that model.  Outputs go to
 default directory is replaced when it holds a previous demo (nothing but
 those three entries), only once the new one is complete; any other
 existing, non-empty directory is refused unless ``overwrite`` is given.
+With ``workers``, worker processes
+(:mod:`~ergoloc.experiments.figure_workers`) draw stage 1's figures while
+stage 2 runs and stage 2's animation while this process draws its plots.
 
 Recommended import::
 
@@ -19,8 +22,14 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ergoloc.experiments.choices import DEMO_OUT, DEMO_SCENARIO
-from ergoloc.experiments.explore import explore, write_explore
-from ergoloc.experiments.localize import localize, write_localize
+from ergoloc.experiments.explore import explore, explore_figures, write_explore
+from ergoloc.experiments.figure_workers import FigureWorkers
+from ergoloc.experiments.localize import (
+    localize,
+    localize_animations,
+    localize_plots,
+    write_localize,
+)
 from ergoloc.experiments.robots import check_simulated
 from ergoloc.experiments.rundir import check_target, run_directory, write_json
 from ergoloc.experiments.scenario import load_scenario
@@ -34,7 +43,8 @@ def _is_demo_directory(path: Path) -> bool:
 
 
 def run_demo(out=None, *, scenario=DEMO_SCENARIO, seed: int = 0, overwrite: bool = False,
-             progress: Callable[[str, int, int], None] | None = None) -> dict:
+             progress: Callable[[str, int, int], None] | None = None,
+             workers: int = 0) -> dict:
     """Run both stages and write the demo directory.
 
     Parameters
@@ -51,6 +61,12 @@ def run_demo(out=None, *, scenario=DEMO_SCENARIO, seed: int = 0, overwrite: bool
         Replace an existing, non-empty ``out``.
     progress : callable, optional
         ``progress(stage, step, steps)``.
+    workers : int
+        Processes that draw figures while this one goes on (>= 0; 0 draws
+        everything here).  The command line passes
+        :func:`~ergoloc.experiments.figure_workers.default_workers`; a script
+        that passes more than 0 runs under ``if __name__ == "__main__":``
+        (the workers import the main module again).
 
     Returns
     -------
@@ -67,12 +83,16 @@ def run_demo(out=None, *, scenario=DEMO_SCENARIO, seed: int = 0, overwrite: bool
     def stage_progress(stage: str):
         return None if progress is None else (lambda i, n: progress(stage, i, n))
 
-    stage1 = explore(loaded, seed=seed, progress=stage_progress("explore"))
-    stage2 = localize(loaded, stage1.model, seed=seed, progress=stage_progress("localize"))
-    summary = {"scenario": loaded.name, "seed": int(seed), "explore": stage1.metrics,
-               "localize": stage2.metrics}
-    with run_directory(out, **target) as tmp:
-        write_explore(stage1, tmp / "explore")
-        write_localize(stage2, tmp / "localize")
+    with run_directory(out, **target) as tmp, FigureWorkers(workers) as jobs:
+        stage1 = explore(loaded, seed=seed, progress=stage_progress("explore"))
+        write_explore(stage1, tmp / "explore", figures=False)
+        jobs.submit(explore_figures, stage1, tmp / "explore")
+        stage2 = localize(loaded, stage1.model, seed=seed, progress=stage_progress("localize"))
+        write_localize(stage2, tmp / "localize", figures=False)
+        jobs.submit(localize_animations, stage2, tmp / "localize")
+        localize_plots(stage2, tmp / "localize")
+        summary = {"scenario": loaded.name, "seed": int(seed), "explore": stage1.metrics,
+                   "localize": stage2.metrics}
         write_json(tmp / "summary.json", summary)
+        jobs.wait()
     return summary

@@ -45,10 +45,9 @@ from ergoloc.experiments.stepper import frame_indices
 from ergoloc.experiments.threads import one_thread
 from ergoloc.grids import grid_points
 from ergoloc.models import GridModel
-from ergoloc.viz import animate_model_building, plot_likelihood_map, plot_likelihood_slices
 
 __all__ = ["EVALUATION_GRID", "ExploreResult", "evaluation_likelihood", "exploration_target",
-           "explore", "write_explore"]
+           "explore", "explore_figures", "write_explore"]
 
 #: Cells per axis of the grid on which stage 1 is scored, by dimension.
 EVALUATION_GRID = {2: 100, 3: 40}
@@ -210,11 +209,19 @@ def write_explore(result: ExploreResult, out, *, figures: bool = True,
                   np.column_stack([result.sample_t, result.sample_positions, result.readings]))
         write_json(tmp / "metrics.json", result.metrics)
         if figures:
-            _explore_figures(result, tmp)
+            explore_figures(result, tmp)
     return Path(out)
 
 
-def _explore_figures(result: ExploreResult, tmp: Path) -> None:
+def explore_figures(result: ExploreResult, directory: Path) -> None:
+    """Draw the figures of :func:`write_explore` into ``directory`` (which exists).
+
+    Drawing code is imported here, so that a process that hands its figures to
+    workers (:mod:`~ergoloc.experiments.figure_workers`) never loads it.
+    """
+    from ergoloc.viz import animate_model_building, plot_likelihood_map, plot_likelihood_slices
+
+    tmp = Path(directory)
     sc = result.scenario
     likelihood, occupancy = evaluation_likelihood(result)
     contacts = result.sample_positions[result.readings == 1]

@@ -37,7 +37,6 @@ import numpy as np
 
 from ergoloc.experiments.localize_stepper import LocalizeStepper
 from ergoloc.experiments.metrics import (
-    SUCCESS_TOLERANCE,
     pose_errors,
     success_tolerance,
     time_to_converge,
@@ -49,13 +48,6 @@ from ergoloc.experiments.threads import one_thread
 from ergoloc.localization import ParticleFilter
 from ergoloc.localization.history import MeasurementHistory
 from ergoloc.models import GridModel
-from ergoloc.viz import (
-    animate_eid_slices,
-    animate_localization,
-    plot_eid_slices,
-    plot_error_vs_time,
-    plot_localization_snapshots,
-)
 from ergoloc.world.transform import apply
 
 #: Times (s) at which errors are reported in the metrics, when within the run.
@@ -306,44 +298,67 @@ def write_localize(result: LocalizeResult, out, *, figures: bool = True,
                   np.column_stack([result.t, result.estimates, trans, rot, result.ess]))
         write_csv(tmp / "trajectory.csv", ["t", *"xyz"[:dim], "y_meas"],
                   np.column_stack([result.sample_t, result.sample_positions, result.readings]))
-        if figures and result.t.size:
-            (_localize_figures if dim == 2 else _localize_figures_3d)(result, tmp)
+        if figures:
+            localize_plots(result, tmp)
+            localize_animations(result, tmp)
     return Path(out)
 
 
-def _localize_figures_3d(result: LocalizeResult, tmp: Path) -> None:
-    sc = result.scenario
+def localize_plots(result: LocalizeResult, directory: Path) -> None:
+    """Draw the still figures of :func:`write_localize` into ``directory`` (which exists):
+    ``errors.png`` and the snapshots, ``localization.png`` (2-D) or ``eid_slices.png`` (3-D).
+
+    Drawing code is imported here, so that a process that hands its figures to
+    workers (:mod:`~ergoloc.experiments.figure_workers`) never loads it.
+    """
+    from ergoloc.viz import plot_eid_slices, plot_error_vs_time, plot_localization_snapshots
+
+    if not result.t.size:
+        return
+    tmp, sc, dim = Path(directory), result.scenario, result.scenario.dim
     loc = sc.localize
     trans, rot = result.errors
     plot_error_vs_time(tmp / "errors.png", result.t, trans, rot,
-                       thresholds=success_tolerance(3),
-                       title=f"{sc.name}: pose error ({result.controller})")
-    picks = np.unique(np.linspace(0, len(result.frames) - 1, N_SNAPSHOTS).round().astype(int))
-    occupancy = sc.moved_environment().occupancy(loc.search_lower, loc.search_upper,
-                                                 (OCCUPANCY_GRID_3D,) * 3)
-    plot_eid_slices(tmp / "eid_slices.png", [result.frames[i] for i in picks],
-                    loc.search_lower, loc.search_upper, result.theta_true[:3], occupancy,
-                    result.positions, result.t,
-                    title=f"{sc.name}: {result.controller} localization")
-    animate_eid_slices(tmp / "localize.gif", result.frames, loc.search_lower, loc.search_upper,
-                       result.theta_true[:3], occupancy, result.positions, result.t)
-
-
-def _localize_figures(result: LocalizeResult, tmp: Path) -> None:
-    sc = result.scenario
-    loc = sc.localize
-    true_outlines = sc.moved_environment(result.theta_true).outlines()
-    trans, rot = result.errors
-    picks = np.unique(np.linspace(0, len(result.frames) - 1, N_SNAPSHOTS).round().astype(int))
-    snapshots = _figure_frames(result, [result.frames[i] for i in picks])
-    plot_localization_snapshots(tmp / "localization.png", snapshots, loc.search_lower,
-                                loc.search_upper, true_outlines, result.positions, result.t,
-                                title=f"{sc.name}: {result.controller} localization")
-    plot_error_vs_time(tmp / "errors.png", result.t, trans, rot, thresholds=SUCCESS_TOLERANCE,
-                       moves=result.move_times,
+                       thresholds=success_tolerance(dim), moves=result.move_times,
                        change_points=result.metrics.get("change_points", []),
                        title=f"{sc.name}: pose error ({result.controller})")
-    animate_localization(tmp / "localize.gif", _figure_frames(result, result.frames),
-                         loc.search_lower, loc.search_upper, true_outlines, result.positions,
-                         result.t)
+    picks = np.unique(np.linspace(0, len(result.frames) - 1, N_SNAPSHOTS).round().astype(int))
+    title = f"{sc.name}: {result.controller} localization"
+    if dim == 2:
+        plot_localization_snapshots(tmp / "localization.png",
+                                    _figure_frames(result, [result.frames[i] for i in picks]),
+                                    loc.search_lower, loc.search_upper, _true_outlines(result),
+                                    result.positions, result.t, title=title)
+    else:
+        plot_eid_slices(tmp / "eid_slices.png", [result.frames[i] for i in picks],
+                        loc.search_lower, loc.search_upper, result.theta_true[:3],
+                        _true_occupancy(result), result.positions, result.t, title=title)
+
+
+def localize_animations(result: LocalizeResult, directory: Path) -> None:
+    """Draw the animations of :func:`write_localize` into ``directory`` (which exists):
+    ``localize.gif`` and, for a physics run, ``physics.gif``."""
+    from ergoloc.viz import animate_eid_slices, animate_localization
+
+    if not result.t.size:
+        return
+    tmp, loc = Path(directory), result.scenario.localize
+    if result.scenario.dim == 2:
+        animate_localization(tmp / "localize.gif", _figure_frames(result, result.frames),
+                             loc.search_lower, loc.search_upper, _true_outlines(result),
+                             result.positions, result.t)
+    else:
+        animate_eid_slices(tmp / "localize.gif", result.frames, loc.search_lower,
+                           loc.search_upper, result.theta_true[:3], _true_occupancy(result),
+                           result.positions, result.t)
     write_physics_animation(result.physics, tmp / "physics.gif")
+
+
+def _true_outlines(result: LocalizeResult) -> list:
+    return result.scenario.moved_environment(result.theta_true).outlines()
+
+
+def _true_occupancy(result: LocalizeResult) -> np.ndarray:
+    loc = result.scenario.localize
+    return result.scenario.moved_environment().occupancy(loc.search_lower, loc.search_upper,
+                                                         (OCCUPANCY_GRID_3D,) * 3)
