@@ -22,7 +22,7 @@ from ergoloc.grids import grid_points
 from ergoloc.localization import ContactLikelihood
 from ergoloc.localization.backends import HAVE_NUMBA
 from ergoloc.localization.eid import expected_information_matrix
-from ergoloc.localization.global_search import GlobalSearch
+from ergoloc.localization.global_search import GlobalSearch, _BoundReadings
 from ergoloc.localization.prior import BoxPrior
 from ergoloc.localization.synthetic import SmoothDiscsModel
 from ergoloc.models.grid import GridModel
@@ -60,16 +60,14 @@ def _cases(rng):
                                  rng.integers(0, g["n_u"] >> 2, 2000),
                                  rng.integers(0, g["n_u"] >> 2, 2000),
                                  rng.integers(0, g["n_phi"] >> 2, 2000)])
-        v = points - points.mean(axis=0)
-        radius = np.linalg.norm(v, axis=1)
-        counts = np.ones(700)
+        xbar = points.mean(axis=0)
+        history = _BoundReadings.of(points, readings, np.ones(700), xbar, search._maps)
         return {
             "log_likelihood_1000x700": lambda: lik.log_likelihood(theta, points, readings),
             "log_prob_1000x1": lambda: lik.log_prob(theta, points[:1], readings[:1]),
             "eid_matrix_48x48_100": lambda: expected_information_matrix(
                 lik, theta, weights, grid, rng=np.random.default_rng(0)),
-            "node_bounds_2000x700": lambda: search._bounds(nodes, g, points.mean(axis=0), v,
-                                                           radius, readings, counts),
+            "node_bounds_2000x700": lambda: search._bounds(nodes, g, xbar, history),
         }
     return cases
 

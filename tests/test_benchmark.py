@@ -10,8 +10,7 @@ from typer.testing import CliRunner
 
 from ergoloc.cli import app
 from ergoloc.experiments.benchmark import COLUMNS, SEARCH_MARGIN, classify_failure
-from ergoloc.experiments.metrics import SUCCESS_TOLERANCE
-from ergoloc.experiments.metrics import paired_tests, pose_errors
+from ergoloc.experiments.metrics import SUCCESS_TOLERANCE, paired_tests, pose_errors
 from ergoloc.experiments.scenario import load_scenario
 
 runner = CliRunner()

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ergoloc.localization import backends
-from ergoloc.localization.global_search import GlobalSearch
+from ergoloc.localization.global_search import GlobalSearch, _BoundReadings
 from ergoloc.localization.likelihood import ContactLikelihood
 from ergoloc.localization.prior import BoxPrior
 from ergoloc.localization.synthetic import SmoothDiscsModel
@@ -82,14 +82,13 @@ def test_node_bounds_hold_over_the_whole_node(model):
     search = GlobalSearch(lik, prior, resolution=(0.01, math.radians(1.0)))
     c = np.ones(len(x))
     xbar = x.mean(axis=0)
-    v = x - xbar
     g = search._grid(xbar)
     checked = 0
     for kt, ka in [(0, 0), (1, 0), (0, 2), (2, 3), (4, 4), (g["kt"], g["ka"])]:
         n_u, n_a = g["n_u"] >> kt, g["n_phi"] >> ka
         nodes = np.column_stack([np.full(40, kt), np.full(40, ka), rng.integers(0, n_u, 40),
                                  rng.integers(0, n_u, 40), rng.integers(0, n_a, 40)])
-        bounds = search._bounds(nodes, g, xbar, v, np.linalg.norm(v, axis=1), y, c)
+        bounds = search._bounds(nodes, g, xbar, _BoundReadings.of(x, y, c, xbar, search._maps))
         u_c, w, phi, dphi = search._geometry(nodes, g)
         for b in np.flatnonzero(np.isfinite(bounds)):
             u = u_c[b] + w[b] * rng.uniform(-0.5, 0.5, (30, 2))
@@ -101,6 +100,34 @@ def test_node_bounds_hold_over_the_whole_node(model):
             assert np.all(ll <= bounds[b] + 1e-9)
             checked += 1
     assert checked > 100
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_node_given_up_keeps_an_upper_bound_below_the_floor(model, backend):
+    """Early exit: bounds at or above the floor are exact, the others stay between the
+    node's full bound and the floor."""
+    rng = np.random.default_rng(6)
+    x, y = readings(model, THETA, 300, rng, fp=0.01)
+    lik = ContactLikelihood(model, false_positive=0.01, false_negative=0.05)
+    search = GlobalSearch(lik, BoxPrior([0.0, 0.0, -np.pi], [1.2, 1.0, np.pi]),
+                          backend=backend)
+    xbar = x.mean(axis=0)
+    history = _BoundReadings.of(x, y, np.ones(len(x)), xbar, search._maps)
+    assert history.contact[:int(y.sum())].all() and history.checks[0] == y.sum()
+    g = search._grid(xbar)
+    nodes = np.column_stack([np.full(3000, 1), np.full(3000, 1),
+                             rng.integers(0, g["n_u"] >> 1, (3000, 2)),
+                             rng.integers(0, g["n_phi"] >> 1, 3000)])
+    full = search._bounds(nodes, g, xbar, history)
+    finite = np.isfinite(full)
+    floor = float(np.median(full[finite]))
+    early = search._bounds(nodes, g, xbar, history, floor)
+    kept = finite & (full >= floor)
+    np.testing.assert_allclose(early[kept], full[kept], rtol=0, atol=1e-9)
+    cut = finite & (full < floor)
+    assert np.all(early[cut] < floor) and np.all(early[cut] >= full[cut] - 1e-9)
+    assert np.sum(early[cut] > full[cut] + 1e-6) > 0.5 * np.sum(cut)  # most gave up early
+    np.testing.assert_array_equal(np.isfinite(early), finite)
 
 
 @pytest.mark.skipif(not backends.HAVE_NUMBA, reason="needs the optional extra 'fast'")

@@ -215,8 +215,9 @@ def inside_mass(theta, cos, sin, support, weights, centre, lower, upper):
 
 @_parallel
 def node_bounds(phi, half_angle, uc, half_width, v, radius, contact, counts, maps_contact,
-                maps_free, origin, step, window_index):
-    """Upper bounds of ``L_n`` over each node, shape (B,)."""
+                maps_free, origin, step, window_index, floor, checks, suffix):
+    """Upper bounds of ``L_n`` over each node, shape (B,); a node is given up at the first
+    check ``i`` (readings summed) where the sum plus ``suffix[i]`` falls below ``floor``."""
     n_nodes, n_read = phi.size, v.shape[0]
     h, w = maps_contact.shape[1], maps_contact.shape[2]
     inv_h = 1.0 / min(step[0], step[1])
@@ -225,6 +226,7 @@ def node_bounds(phi, half_angle, uc, half_width, v, radius, contact, counts, map
     for b in numba.prange(n_nodes):
         c, s = np.cos(phi[b]), np.sin(phi[b])
         total = 0.0
+        check = 0
         for i in range(n_read):
             sx = c * v[i, 0] + s * v[i, 1] + uc[b, 0]
             sy = -s * v[i, 0] + c * v[i, 1] + uc[b, 1]
@@ -236,6 +238,11 @@ def node_bounds(phi, half_angle, uc, half_width, v, radius, contact, counts, map
                 total += counts[i] * maps_contact[k, jy, jx]
             else:
                 total += counts[i] * maps_free[k, jy, jx]
+            if check < checks.size and checks[check] == i + 1:
+                check += 1
+                if total + suffix[i + 1] < floor:
+                    total += suffix[i + 1]
+                    break
         out[b] = total
     return out
 

@@ -25,7 +25,11 @@ does for laser scans (Olson, ICRA 2009; Hess et al., ICRA 2016):
   ``m_i = ceil(rho_i / h + 1/2)`` (``h`` the model's cell width), an upper
   bound of every reading's term and so of ``L_n`` over the whole node.
   Pooling windows come in a geometric ladder (:data:`WINDOWS`); beyond it the
-  bound is the global extreme.
+  bound is the global extreme.  Every term is at most its global extreme, so
+  a node whose partial sum plus the global extremes of the remaining
+  readings falls below the pruning level is given up before the sum ends
+  (contacts are summed first; see
+  :mod:`~ergoloc.localization.bound_kernel`).
 - **Search.**  Best-first over nodes, splitting the angle interval or the
   ``u`` cell (whichever contributes more to ``rho``), down to leaves of
   ``resolution = (translation, angle)``; a leaf is scored exactly at its
@@ -61,7 +65,7 @@ from scipy import ndimage
 from scipy.optimize import minimize
 
 from ergoloc.localization.backends import check_backend
-from ergoloc.localization.bound_kernel import node_bounds
+from ergoloc.localization.bound_kernel import CHECK_EVERY, node_bounds
 from ergoloc.localization.likelihood import ContactLikelihood
 from ergoloc.localization.measurement import model_probability
 from ergoloc.localization.prior import BoxPrior
@@ -155,6 +159,30 @@ class _BoundMaps:
         self.free = _upper_float32(likelihood.reading_log_prob(np.stack(lo_p), False))
         # Map index of the narrowest window of at least m nodes; past the last, the global map.
         self.window_index = np.searchsorted(np.asarray(WINDOWS), np.arange(WINDOWS[-1] + 2))
+
+
+@dataclass(frozen=True)
+class _BoundReadings:
+    """A history as the bound loop takes it: contacts first, then the free readings, with
+    the checks and global-map suffix sums of
+    :func:`~ergoloc.localization.bound_kernel.node_bounds_numpy`."""
+
+    v: np.ndarray
+    radius: np.ndarray
+    contact: np.ndarray
+    counts: np.ndarray
+    checks: np.ndarray
+    suffix: np.ndarray
+
+    @classmethod
+    def of(cls, points, contact, counts, xbar, maps: _BoundMaps) -> _BoundReadings:
+        order = np.argsort(~contact, kind="stable")
+        v, y, c = points[order] - xbar, contact[order], counts[order]
+        top = c * np.where(y, float(maps.contact[-1, 0, 0]), float(maps.free[-1, 0, 0]))
+        suffix = np.r_[np.cumsum(top[::-1])[::-1], 0.0]
+        checks = np.arange(int(y.sum()), y.size, CHECK_EVERY)
+        return cls(np.ascontiguousarray(v), np.linalg.norm(v, axis=1), y, c,
+                   checks[checks > 0].astype(np.intp), suffix)
 
 
 class GlobalSearch:
@@ -270,13 +298,15 @@ class GlobalSearch:
         return np.column_stack([t, wrap_angle(phi)])
 
     # ----------------------------------------------------------------- bounds
-    def _bounds(self, nodes, g, xbar, v, radius, contact, counts) -> np.ndarray:
-        """Upper bounds of ``L_n`` over each node, ``-inf`` where no translation is in the box."""
+    def _bounds(self, nodes, g, xbar, readings: _BoundReadings,
+                floor: float = -math.inf) -> np.ndarray:
+        """Upper bounds of ``L_n`` over each node, ``-inf`` where no translation is in the box
+        (bounds below ``floor`` may be looser, still below it)."""
         u_c, w, phi, dphi = self._geometry(nodes, g)
-        maps = self._maps
-        out = node_bounds(phi, 0.5 * dphi, u_c, 0.5 * w, v, radius, contact, counts,
+        maps, r = self._maps, readings
+        out = node_bounds(phi, 0.5 * dphi, u_c, 0.5 * w, r.v, r.radius, r.contact, r.counts,
                           maps.contact, maps.free, maps.origin, maps.step, maps.window_index,
-                          backend=self.backend)
+                          floor, r.checks, r.suffix, backend=self.backend)
         # The node's translations lie within `spread` of the centre pose's translation.
         t = self._poses(nodes, g, xbar)[:, :2]
         lever = np.linalg.norm(u_c - self._centre, axis=1) + w / math.sqrt(2.0)
@@ -329,8 +359,7 @@ class GlobalSearch:
         y = np.asarray(readings).astype(bool)
         c = np.ones(len(pts)) if counts is None else np.asarray(counts, dtype=float)
         xbar = np.average(pts, axis=0, weights=c)
-        v = pts - xbar
-        radius = np.linalg.norm(v, axis=1)
+        bound_readings = _BoundReadings.of(pts, y, c, xbar, self._maps)
         g = self._grid(xbar)
         roots = np.array([[g["kt"], g["ka"], i, j, a]
                           for a in range(g["n_phi"] >> g["ka"])
@@ -340,8 +369,8 @@ class GlobalSearch:
         if incumbents is not None:
             self._score_poses(state, np.asarray(incumbents, dtype=float).reshape(-1, 3),
                               pts, y, c)
-        state.push(roots, self._bounds(roots, g, xbar, v, radius, y, c), eps)
-        r_max = float(radius.max())
+        state.push(roots, self._bounds(roots, g, xbar, bound_readings, state.best + eps), eps)
+        r_max = float(bound_readings.radius.max())
         while state.open_bound.size and state.open_bound.max() > state.best + eps:
             if state.nodes >= self.max_nodes:
                 break
@@ -356,7 +385,8 @@ class GlobalSearch:
             dphi = g["dphi"] * 2.0 ** nodes[:, 1]
             split_angle = (nodes[:, 1] > 0) & ((r_max * dphi >= w) | (nodes[:, 0] == 0))
             kids = self._children(nodes, split_angle)
-            state.push(kids, self._bounds(kids, g, xbar, v, radius, y, c), eps)
+            state.push(kids, self._bounds(kids, g, xbar, bound_readings, state.best + eps),
+                       eps)
         return self._result(state, pts, y, c, eps)
 
     def _score_leaves(self, state, leaves, g, xbar, pts, y, c) -> None:
