@@ -94,5 +94,9 @@ def summary(minutes: list[dict], wall: float) -> dict:
             "final_rotation_error": last["rotation_error"], "minutes": minutes}
 
 
+def main(duration: float = DURATION) -> dict:
+    return long_run(duration)
+
+
 if __name__ == "__main__":
-    print(json.dumps(long_run(float(sys.argv[1]) if len(sys.argv) > 1 else DURATION), indent=1))
+    print(json.dumps(main(float(sys.argv[1]) if len(sys.argv) > 1 else DURATION), indent=1))
