@@ -58,7 +58,7 @@ def test_every_scenario_problem_is_printed_on_its_own_line(tmp_path):
         f"{bad}: robot.dt: must be > 0, got -0.05",
         f"{bad}: sensor.rate_hz: must be > 0, got 0.0",
         f"{bad}: explore.learner_options.sigma: unknown option of learner 'svm'; allowed: C, "
-        "class_weight, cv, max_samples, resolution, sigma2",
+        "class_weight, cv, max_samples, noise_cap, resolution, sigma2",
     ]
     assert nothing_written(tmp_path, "bad.toml")
 

@@ -8,7 +8,7 @@ from ergoloc.grids import grid_points
 from ergoloc.models import SVMContactModel
 from ergoloc.models.platt import fit_sigmoid, platt_objective, smoothed_targets
 from ergoloc.models.sampling import compress_samples
-from ergoloc.models.svm import sigma2_to_gamma
+from ergoloc.models.svm import evidence_ratio, sigma2_to_gamma
 
 
 def blobs(n, dim, seed, noise=0.0):
@@ -168,3 +168,58 @@ def test_refit_on_degenerate_data_clears_the_svm():
     assert model.svc_ is None and model.sigmoid_ is None
     assert model.support_vectors_.shape == (0, 2) and model.n_train_ == 0
     np.testing.assert_allclose(model.decision_function([[0.3, 0.3]]), np.log(1 / 21))
+
+
+def noisy_stream(rng):
+    """Free samples over the unit square, a disc of contacts, and eight isolated contacts."""
+    free = rng.uniform(0, 1, (1500, 2))
+    free = free[np.linalg.norm(free - 0.3, axis=1) > 0.12]
+    disc = 0.3 + 0.1 * np.sqrt(rng.uniform(0, 1, 80))[:, None] * np.column_stack(
+        [np.cos(a := rng.uniform(0, 2 * np.pi, 80)), np.sin(a)])
+    false = rng.uniform(0.55, 0.95, (8, 2))
+    X = np.vstack([free, disc, false])
+    y = np.r_[np.zeros(len(free)), np.ones(len(disc) + len(false))].astype(int)
+    return X, y, false
+
+
+def test_the_evidence_ratio_weighs_a_contact_against_a_free_reading():
+    fp, fn = 0.05, 0.2
+    assert evidence_ratio(fp, fn) == pytest.approx(np.log(0.8 / 0.05) / np.log(0.95 / 0.2))
+    assert evidence_ratio(0.01, 0.0) == pytest.approx(np.log(0.999 / 0.01) / np.log(0.99 / 1e-3))
+
+
+def test_false_contacts_cap_the_balanced_weight_and_fade():
+    X, y, false = noisy_stream(np.random.default_rng(0))
+    plain = SVMContactModel(sigma2=0.0025).fit(X, y)
+    noisy = SVMContactModel(sigma2=0.0025, false_positive=0.05, false_negative=0.2).fit(X, y)
+    assert plain.class_weights_ == "balanced"
+    cap = 3.0 * evidence_ratio(0.05, 0.2)
+    assert noisy.class_weights_[1] == pytest.approx(cap * noisy.class_weights_[0])
+    # The isolated contacts fade, the disc stays.
+    assert np.all(noisy.predict_proba(false)[:, 1] < plain.predict_proba(false)[:, 1])
+    assert noisy.predict_proba(np.array([[0.3, 0.3]]))[0, 1] > 0.5
+
+
+def test_a_noise_free_sensor_keeps_the_balanced_weights():
+    X, y, _ = noisy_stream(np.random.default_rng(0))
+    a = SVMContactModel(sigma2=0.0025).fit(X, y)
+    b = SVMContactModel(sigma2=0.0025, false_positive=0.0, false_negative=0.2).fit(X, y)
+    assert b.class_weights_ == "balanced"
+    np.testing.assert_array_equal(a.dual_coef_, b.dual_coef_)
+
+
+def test_the_cap_binds_only_above_the_balanced_ratio():
+    X, y, _ = noisy_stream(np.random.default_rng(0))
+    keep = np.r_[np.flatnonzero(y == 0)[:200], np.flatnonzero(y == 1)]
+    model = SVMContactModel(false_positive=0.05, false_negative=0.2).fit(X[keep], y[keep])
+    assert model.class_weights_ == "balanced"  # 200 free / 88 contacts < 5.3
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"noise_cap": 0.0}, "^noise_cap: "),
+    ({"false_positive": 1.0}, "^false_positive: "),
+    ({"false_positive": 0.6, "false_negative": 0.5}, "^false_positive: "),
+])
+def test_bad_noise_options_name_the_field(options, message):
+    with pytest.raises(ValueError, match=message):
+        SVMContactModel(**options).check_params()

@@ -340,9 +340,9 @@ def _with_tables(tables: dict) -> dict:
      ["robot.options.tracker: must be a table, got 3"]),
     ({"explore": {"learner_options": {"sigma2": 0.02, "sigma": 1.0, "random_state": 3}}},
      ["explore.learner_options.sigma: unknown option of learner 'svm'; allowed: C, "
-      "class_weight, cv, max_samples, resolution, sigma2",
+      "class_weight, cv, max_samples, noise_cap, resolution, sigma2",
       "explore.learner_options.random_state: unknown option of learner 'svm'; allowed: C, "
-      "class_weight, cv, max_samples, resolution, sigma2"]),
+      "class_weight, cv, max_samples, noise_cap, resolution, sigma2"]),
     ({"explore": {"learner": "kernel", "learner_options": {"sigma2": 0.01}}},
      ["explore.learner_options.sigma2: unknown option of learner 'kernel'; allowed: "
       "bandwidth, outside, prior_a, prior_b, shape"]),

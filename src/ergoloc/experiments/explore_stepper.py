@@ -26,7 +26,7 @@ from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.stepper import StageStepper
 from ergoloc.experiments.streams import integer_seed, trial_streams
 from ergoloc.grids import grid_points
-from ergoloc.models import GridModel, make_model
+from ergoloc.models import GridModel, learner_parameters, make_model
 from ergoloc.world.robot import Observation
 
 
@@ -55,10 +55,14 @@ def exploration_target(likelihood: np.ndarray, uniform_weight: float) -> np.ndar
 
 
 def _learner_params(scenario: Scenario, learner: str) -> dict:
+    """The learner's options, with the sensor's noise rates for a learner that takes them."""
     params = (dict(scenario.explore.learner_options) if learner == scenario.explore.learner
               else scenario.learner_defaults(learner))
     if learner == "kernel":
         params.setdefault("outside", "ignore")
+    if "false_positive" in learner_parameters(learner):
+        params.update(false_positive=scenario.sensor.false_positive,
+                      false_negative=scenario.sensor.false_negative)
     return params
 
 

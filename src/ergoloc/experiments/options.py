@@ -35,8 +35,9 @@ SUPPLIED_TO_ROBOT = {
     "sphero": ("x0", "rate_hz", "u_max", "geofence"),
     "ros": ("rate_hz", "u_max", "geofence"),
 }
-#: Learner parameters a run fills in (the domain box, the seed of the trial).
-SUPPLIED_TO_LEARNER = ("random_state",)
+#: Learner parameters a run fills in (the domain box, the seed of the trial, the sensor's
+#: noise rates from `[sensor]`).
+SUPPLIED_TO_LEARNER = ("false_negative", "false_positive", "random_state")
 
 Problem = tuple[tuple[str, ...], str]
 

@@ -43,6 +43,16 @@ class's share, so the decision boundary follows the contacts; the sigmoid
 fitted afterwards restores calibrated probabilities (the measurement is in
 the design notes of the documentation).
 
+A sensor that reports false contacts (``false_positive = fp > 0``) makes
+this weighting harmful: false contacts fall anywhere, and weighted as the
+rare class each of them outweighs the free readings around it and becomes a
+blob of the learned map.  One contact carries ``log((1 - fn) / fp)`` nats of
+evidence for occupied space and one free reading ``log((1 - fp) / fn)`` for
+free space, so the contact-to-free weight ratio is capped at ``noise_cap``
+times their ratio (:func:`evidence_ratio`; 5.3 at the fault benchmark's
+``fp = 0.05``, ``fn = 0.2``, against a balanced ratio of 10 to 50).  Without
+false contacts (``fp = 0``) the balanced weights are left as they are.
+
 Recommended import::
 
     from ergoloc.models.svm import SVMContactModel
@@ -58,10 +68,26 @@ from sklearn.svm import SVC
 from ergoloc.models.base import ContactModel, as_generator
 from ergoloc.models.platt import fit_sigmoid
 from ergoloc.models.sampling import compress_samples
-from ergoloc.validation import check_choice, check_integer, check_positive
+from ergoloc.validation import check_choice, check_integer, check_noise_rates, check_positive
 
 #: Upper bound on the entries of one block of the kernel matrix at prediction.
 _BLOCK_ENTRIES = 2**21
+
+
+#: Floor of the false-negative rate in :func:`evidence_ratio` (the stage-2 likelihood's clip).
+RATE_FLOOR = 1e-3
+
+
+def evidence_ratio(false_positive: float, false_negative: float) -> float:
+    """How many free readings a contact outweighs: ``log((1 - fn) / fp) / log((1 - fp) / fn)``.
+
+    The numerator is the log-likelihood ratio of occupied against free space
+    that one contact carries, the denominator that of free against occupied
+    space that one free reading carries (``fn`` floored at :data:`RATE_FLOOR`).
+    Needs ``fp > 0``.
+    """
+    fp, fn = float(false_positive), max(float(false_negative), RATE_FLOOR)
+    return float(np.log((1.0 - fn) / fp) / np.log((1.0 - fp) / fn))
 
 
 def sigma2_to_gamma(sigma2: float) -> float:
@@ -91,6 +117,12 @@ class SVMContactModel(ContactModel):
     class_weight : {"balanced", None}, default "balanced"
         Class weights of the SVM (see the module docstring); ``None`` weighs
         every sample by its count alone, as the paper does.
+    false_positive, false_negative : float, default 0.0
+        The sensor's noise rates; stage 1 supplies them from ``[sensor]``.
+        With ``false_positive > 0`` the balanced weight of a contact is capped
+        (module docstring, class balance).
+    noise_cap : float, default 3.0
+        The cap, in units of the evidence ratio of the module docstring (> 0).
     random_state : int >= 0 or numpy.random.Generator, default 0
         Seeds the fold shuffle and the subsampling.
 
@@ -124,13 +156,17 @@ class SVMContactModel(ContactModel):
 
     def __init__(self, sigma2: float = 0.01, C: float = 1.0, cv: int = 5,
                  max_samples: int = 2000, resolution: float | None = None,
-                 class_weight: str | None = "balanced", random_state=0):
+                 class_weight: str | None = "balanced", false_positive: float = 0.0,
+                 false_negative: float = 0.0, noise_cap: float = 3.0, random_state=0):
         self.sigma2 = sigma2
         self.C = C
         self.cv = cv
         self.max_samples = max_samples
         self.resolution = resolution
         self.class_weight = class_weight
+        self.false_positive = false_positive
+        self.false_negative = false_negative
+        self.noise_cap = noise_cap
         self.random_state = random_state
 
     def fit(self, X, y):
@@ -156,6 +192,7 @@ class SVMContactModel(ContactModel):
         self.n_train_ = int(y_c.size)
         n_folds = min(self.cv, int(np.sum(y_c == 1)), int(np.sum(y_c == 0)))
         seed = int(rng.integers(2**31 - 1))
+        self.class_weights_ = self._class_weights(y_c)
         self.svc_ = self._svc().fit(X_c, y_c, sample_weight=w_c)
         if n_folds >= 2:
             decision = self._out_of_fold_decision(X_c, y_c, w_c, n_folds, seed)
@@ -178,11 +215,25 @@ class SVMContactModel(ContactModel):
         if self.resolution is not None:
             check_positive("resolution", self.resolution)
         check_choice("class_weight", self.class_weight, ("balanced", None))
+        check_noise_rates(self.false_positive, self.false_negative)
+        check_positive("noise_cap", self.noise_cap)
         as_generator(self.random_state)
         return self
 
+    def _class_weights(self, y: np.ndarray) -> str | dict | None:
+        """The SVC's class weights for the training labels ``y``: ``class_weight``, or the
+        capped balanced weights of the module docstring when the cap binds."""
+        if self.class_weight != "balanced" or self.false_positive == 0.0:
+            return self.class_weight
+        n_free, n_contact = int(np.sum(y == 0)), int(np.sum(y == 1))
+        cap = self.noise_cap * evidence_ratio(self.false_positive, self.false_negative)
+        if n_free <= cap * n_contact:
+            return "balanced"
+        free = y.size / (2.0 * n_free)
+        return {0: free, 1: free * cap}
+
     def _svc(self) -> SVC:
-        return SVC(kernel="rbf", gamma=self.gamma_, C=self.C, class_weight=self.class_weight)
+        return SVC(kernel="rbf", gamma=self.gamma_, C=self.C, class_weight=self.class_weights_)
 
     def _out_of_fold_decision(self, X: np.ndarray, y: np.ndarray, w: np.ndarray, n_folds: int,
                               seed: int) -> np.ndarray:
