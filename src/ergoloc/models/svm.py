@@ -137,6 +137,10 @@ class SVMContactModel(ContactModel):
         Constant prediction for degenerate data; ``None`` when an SVM is fitted.
     gamma_ : float
         ``1 / (2 sigma2)``.
+    class_weights_ : {"balanced", None} or dict
+        The class weights the SVMs were fitted with: ``class_weight``, or
+        ``{0: w, 1: w * cap}`` when the cap of a noisy sensor binds (not set
+        for degenerate data).
     svc_ : sklearn.svm.SVC or None
         The SVM fitted on the whole training set (``None`` for degenerate data).
     support_vectors_ : ndarray, shape (n_sv, v)
