@@ -17,7 +17,7 @@ the same either way.  A job's exception is raised again by
 :meth:`FigureWorkers.wait` (or on leaving the block), so a run whose figures
 fail fails as a whole.
 
-On the 2-core machine of the measurements one worker was best: the demo took
+On the 2-core machine of the measurements one worker was best: `run_demo` took
 6.7-7.0 s with one, 7.5-7.7 s with two (their start-up competed with stage
 1) and 7.5 s drawing everything in the main process.
 
