@@ -8,7 +8,8 @@ from ergoloc.grids import grid_points
 from ergoloc.models import SVMContactModel
 from ergoloc.models.platt import fit_sigmoid, platt_objective, smoothed_targets
 from ergoloc.models.sampling import compress_samples
-from ergoloc.models.svm import evidence_ratio, sigma2_to_gamma
+from ergoloc.models.svm import sigma2_to_gamma
+from ergoloc.noise import evidence_ratio
 
 
 def blobs(n, dim, seed, noise=0.0):
@@ -180,12 +181,6 @@ def noisy_stream(rng):
     X = np.vstack([free, disc, false])
     y = np.r_[np.zeros(len(free)), np.ones(len(disc) + len(false))].astype(int)
     return X, y, false
-
-
-def test_the_evidence_ratio_weighs_a_contact_against_a_free_reading():
-    fp, fn = 0.05, 0.2
-    assert evidence_ratio(fp, fn) == pytest.approx(np.log(0.8 / 0.05) / np.log(0.95 / 0.2))
-    assert evidence_ratio(0.01, 0.0) == pytest.approx(np.log(0.999 / 0.01) / np.log(0.99 / 1e-3))
 
 
 def test_false_contacts_cap_the_balanced_weight_and_fade():

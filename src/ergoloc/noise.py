@@ -10,7 +10,9 @@ false-negative rate ``fn = P(y = 0 | contact)``, each in [0, 1) with
 ``fp + fn < 1`` (:func:`ergoloc.validation.check_noise_rates`).  The sensor
 draws its readings with it, the stage-2 likelihood and its information
 density evaluate it, and a frozen model, learned from noisy readings, is
-turned back into a contact probability by its inverse.
+turned back into a contact probability by its inverse.  The SVM learner caps
+the weight of a contact by the evidence a contact carries against that of a
+free reading (:func:`evidence_ratio`).
 This module is the one place of the formula; like :mod:`ergoloc.validation`
 every layer may import it.
 
@@ -20,6 +22,8 @@ Recommended import::
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 
 def contact_gain(false_positive: float, false_negative: float) -> float:
@@ -57,3 +61,20 @@ def contact_probability(reading, false_positive: float, false_negative: float):
     decides what to do with it.
     """
     return (reading - false_positive) / contact_gain(false_positive, false_negative)
+
+
+#: Floor of the false-negative rate in :func:`evidence_ratio` (the stage-2 likelihood's
+#: default clip).
+RATE_FLOOR = 1e-3
+
+
+def evidence_ratio(false_positive: float, false_negative: float) -> float:
+    """How many free readings a contact outweighs: ``log((1 - fn) / fp) / log((1 - fp) / fn)``.
+
+    The numerator is the log-likelihood ratio of occupied against free space
+    that one contact carries, the denominator that of free against occupied
+    space that one free reading carries (``fn`` floored at :data:`RATE_FLOOR`).
+    Needs ``fp > 0``.
+    """
+    fp, fn = float(false_positive), max(float(false_negative), RATE_FLOOR)
+    return float(np.log((1.0 - fn) / fp) / np.log((1.0 - fp) / fn))

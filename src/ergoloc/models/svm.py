@@ -49,7 +49,7 @@ rare class each of them outweighs the free readings around it and becomes a
 blob of the learned map.  One contact carries ``log((1 - fn) / fp)`` nats of
 evidence for occupied space and one free reading ``log((1 - fp) / fn)`` for
 free space, so the contact-to-free weight ratio is capped at ``noise_cap``
-times their ratio (:func:`evidence_ratio`; 5.3 at the fault benchmark's
+times their ratio (:func:`ergoloc.noise.evidence_ratio`; 5.3 at the fault benchmark's
 ``fp = 0.05``, ``fn = 0.2``, against a balanced ratio of 10 to 50).  Without
 false contacts (``fp = 0``) the balanced weights are left as they are.
 
@@ -68,26 +68,11 @@ from sklearn.svm import SVC
 from ergoloc.models.base import ContactModel, as_generator
 from ergoloc.models.platt import fit_sigmoid
 from ergoloc.models.sampling import compress_samples
+from ergoloc.noise import evidence_ratio
 from ergoloc.validation import check_choice, check_integer, check_noise_rates, check_positive
 
 #: Upper bound on the entries of one block of the kernel matrix at prediction.
 _BLOCK_ENTRIES = 2**21
-
-
-#: Floor of the false-negative rate in :func:`evidence_ratio` (the stage-2 likelihood's clip).
-RATE_FLOOR = 1e-3
-
-
-def evidence_ratio(false_positive: float, false_negative: float) -> float:
-    """How many free readings a contact outweighs: ``log((1 - fn) / fp) / log((1 - fp) / fn)``.
-
-    The numerator is the log-likelihood ratio of occupied against free space
-    that one contact carries, the denominator that of free against occupied
-    space that one free reading carries (``fn`` floored at :data:`RATE_FLOOR`).
-    Needs ``fp > 0``.
-    """
-    fp, fn = float(false_positive), max(float(false_negative), RATE_FLOOR)
-    return float(np.log((1.0 - fn) / fp) / np.log((1.0 - fp) / fn))
 
 
 def sigma2_to_gamma(sigma2: float) -> float:
