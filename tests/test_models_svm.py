@@ -151,6 +151,41 @@ def test_sigmoid_fit_minimises_platt_objective():
     assert a == pytest.approx(-1.7, abs=0.4)
 
 
+def test_sigmoid_fit_is_monotone():
+    # Decision values that rank the free readings first: the unconstrained minimum has A > 0,
+    # the fit is the minimum over A <= 0, which is the constant on the boundary A = 0.
+    rng = np.random.default_rng(4)
+    f = rng.normal(size=300)
+    y = (rng.random(300) < 1 / (1 + np.exp(2.0 * f + 1.0))).astype(int)
+    w = np.ones(300)
+    t = smoothed_targets(y, w)
+    objective = lambda ab: platt_objective(ab[0], ab[1], f, t, w)  # noqa: E731
+    free = minimize(objective, [0.0, 0.0], method="Nelder-Mead").x
+    assert free[0] > 1.0  # the case is the inverted one
+    ref = minimize(objective, [-0.1, 0.0], method="L-BFGS-B", bounds=[(None, 0.0), (None, None)],
+                   options={"ftol": 1e-14, "gtol": 1e-10}).x
+    a, b = fit_sigmoid(f, y, w)
+    assert a == 0.0
+    np.testing.assert_allclose([a, b], ref, atol=1e-5)
+    assert 1 / (1 + np.exp(b)) == pytest.approx(t.mean())
+
+
+def test_isolated_contacts_never_invert_the_map():
+    # Contacts scattered at random, as false contacts are: held out, each one lies on the free
+    # side while free readings beside a training contact do not.  The map may be flat, never
+    # inside out: the probability does not fall as the decision value rises.
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        X = rng.random((1500, 2))
+        y = np.zeros(1500, dtype=int)
+        y[rng.choice(1500, 40, replace=False)] = 1
+        model = SVMContactModel(sigma2=0.0025, false_positive=0.05, false_negative=0.2).fit(X, y)
+        assert model.sigmoid_[0] <= 0.0
+        f = model.decision_function(X)
+        p = model.contact_likelihood(X)
+        assert np.all(np.diff(p[np.argsort(f)]) >= -1e-12)
+
+
 def test_smoothed_targets_follow_platt():
     y = np.array([1, 1, 0, 0, 0])
     np.testing.assert_allclose(smoothed_targets(y, np.ones(5)),

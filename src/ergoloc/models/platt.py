@@ -11,7 +11,17 @@ with ``A, B`` minimising the (weighted) cross-entropy against Platt's
 
 where ``N_+`` and ``N_-`` are the (weighted) class totals.  The decision
 values should come from held-out data (cross-validation); in-sample values
-give over-confident sigmoids.  The minimiser is Newton's method with a
+give over-confident sigmoids.
+
+The fit is monotone: ``A <= 0``, so that a larger decision value never
+means a smaller contact probability.  Held-out values can rank the free
+readings above the contacts when the contacts are isolated (false contacts
+of a noisy sensor, each surrounded by free readings, with the few true ones
+among them); Platt's unconstrained fit then turns the map inside out (a
+stage-1 AUC of 0.02 was measured so).  The objective is convex, so when its
+minimum has ``A > 0`` the constrained minimum lies on ``A = 0``: the
+constant probability ``sum(w t) / sum(w)``, which says honestly that the
+decision values carry no information.  The minimiser is Newton's method with a
 backtracking line search, following Lin, Lin and Weng, "A note on Platt's
 probabilistic outputs for support vector machines" (2007), which is
 numerically stable for any decision-value scale.
@@ -64,8 +74,9 @@ def fit_sigmoid(f, y, sample_weight=None) -> tuple[float, float]:
     Returns
     -------
     a, b : float
-        Slope ``A`` (negative when larger ``f`` means more contact) and
-        offset ``B``.
+        Slope ``A <= 0`` (negative when larger ``f`` means more contact;
+        zero when the decision values do not rank contacts first) and offset
+        ``B``.
 
     Raises
     ------
@@ -109,4 +120,7 @@ def fit_sigmoid(f, y, sample_weight=None) -> tuple[float, float]:
             step /= 2.0
         else:
             break
+    if a > 0.0:  # the minimum over A <= 0 is on the boundary (module docstring)
+        mean_target = float(np.sum(w * t) / np.sum(w))
+        return 0.0, float(np.log((1.0 - mean_target) / mean_target))
     return a, b

@@ -27,9 +27,11 @@ Fitting.  The raw stream is first de-duplicated and capped
 sigmoid ``(A, B)`` is fitted (:mod:`ergoloc.models.platt`) on out-of-fold
 decision values from a stratified, *shuffled* k-fold split (sequential folds
 of a trajectory would hold out whole regions of space), with
-``k = min(cv, smallest class count)``; then the SVM is refitted on all
-samples, as libsvm does.  If the smaller class has a single sample no split
-exists and the sigmoid is fitted on the in-sample decision values (more
+``k = min(cv, smallest class count)``, and is monotone (a larger decision
+value never lowers the probability; a flat map when the held-out values rank
+free readings first); then the SVM is refitted on all samples, as libsvm
+does.  If the smaller class has a single sample no split exists and the
+sigmoid is fitted on the in-sample decision values (more
 confident than it should be; documented degenerate case).  With only one
 label, or no data, the model predicts the constant background
 ``(k + 1) / (n + 2)`` with zero gradient (:mod:`ergoloc.models.base`).
