@@ -13,6 +13,7 @@ from ergoloc.experiments.scenario import (
     RobotConfig,
     Scenario,
     ScenarioError,
+    default_uniform_weight,
     load_scenario,
     scenario_from_dict,
 )
@@ -101,6 +102,26 @@ def test_paper_3d_has_a_torus_and_an_se3_localization():
     flat = _without_localize(PAPER_3D, "paper-3d")
     with pytest.raises(ScenarioError, match=r"^paper-3d: localize: .*no \[localize\]"):
         flat.moved_environment()
+
+
+@pytest.mark.parametrize(("sensor", "expected"), [
+    ("false_positive = 0.0", 0.75),
+    ("false_positive = 0.02", 0.55),
+    ("false_positive = 0.05", 0.25),
+    ("false_positive = 0.2", 0.25),
+])
+def test_false_contacts_lower_the_planar_floor(sensor, expected):
+    s = scenario_from_dict(_parse(PAPER_2D.replace("false_positive = 0.0", sensor)), "n.toml")
+    assert s.explore.uniform_weight == pytest.approx(expected)
+    chosen = PAPER_2D.replace("false_positive = 0.0", sensor).replace(
+        'learner = "svm"', 'learner = "svm"\nuniform_weight = 0.6')
+    assert scenario_from_dict(_parse(chosen), "n.toml").explore.uniform_weight == 0.6
+
+
+def test_the_floor_follows_false_contacts_in_planar_overlap_sensing_only():
+    assert default_uniform_weight(2, "overlap", 0.03) == pytest.approx(0.45)
+    assert default_uniform_weight(2, "collision", 0.03) == 0.75
+    assert default_uniform_weight(3, "overlap", 0.03) == 0.75
 
 
 def test_builders_make_runnable_robots():

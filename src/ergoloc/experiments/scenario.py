@@ -21,8 +21,9 @@ against :class:`~ergoloc.localization.filter_settings.FilterSettings`.
 
 The default exploration floor of stage 1, ``[explore] uniform_weight``, mixes
 the likelihood target with the uniform density so that the robot does not
-circle the first objects it finds; how the defaults were measured is in the
-design notes of the documentation.
+circle the first objects it finds; under a planar overlap sensor with false
+contacts it is lower, so that the robot revisits the blobs of its map; how
+the defaults were measured is in the design notes of the documentation.
 
 Every problem in a file -- TOML syntax, a missing or unknown key, a wrong
 type, length or value, an unknown option, an object outside the domain, a
@@ -96,6 +97,20 @@ from ergoloc.world.shapes import (
 
 DEFAULT_UNIFORM_WEIGHT = {2: 0.75, 3: 0.75}
 """Default exploration floor ``[explore] uniform_weight`` by dimension."""
+
+NOISY_FLOOR = {"per_false_positive": 10.0, "lowest": 0.25}
+"""Planar overlap sensing with false contacts lowers the default floor of stage 1 by
+``per_false_positive`` times the false-positive rate, to no less than ``lowest``: a blob of
+the map may be a false contact, and only a revisit tells (docs/design-notes.md)."""
+
+
+def default_uniform_weight(dim: int, mode: str, false_positive: float) -> float:
+    """The default ``[explore] uniform_weight`` of a ``dim``-D scenario with this sensor."""
+    weight = DEFAULT_UNIFORM_WEIGHT[dim]
+    if dim == 2 and mode == "overlap" and false_positive > 0.0:
+        lowered = weight - NOISY_FLOOR["per_false_positive"] * false_positive
+        weight = max(NOISY_FLOOR["lowest"], lowered)
+    return weight
 
 DEFAULT_GRID = {2: 64, 3: 24}
 """Default model grid cells per axis ``[explore] grid`` by dimension (overlap sensing)."""
@@ -473,7 +488,9 @@ class ExploreConfig(_Table):
     ``kernel``."""
     uniform_weight: float | None = Field(default=None, ge=0, le=1)
     """Exploration floor: weight of the uniform density mixed with the normalized likelihood
-    in the target, in [0, 1]; if absent 0.75 in 2-D and 3-D (``DEFAULT_UNIFORM_WEIGHT``)."""
+    in the target, in [0, 1]; if absent 0.75 in 2-D and 3-D (``DEFAULT_UNIFORM_WEIGHT``),
+    lowered by 10 per unit false-positive rate (to no less than 0.25) for planar overlap
+    sensing (``NOISY_FLOOR``)."""
     refit_period: float = Field(default=1.0, gt=0)
     """Seconds between refits of the model."""
     grid: int | None = Field(default=None, ge=2)
@@ -729,7 +746,8 @@ class Scenario(_Table):
         collision = sensor is not None and _collision_2d(sensor.mode, domain.dim)
         update = {}
         if value.uniform_weight is None:
-            update["uniform_weight"] = DEFAULT_UNIFORM_WEIGHT[domain.dim]
+            mode, fp = ("overlap", 0.0) if sensor is None else (sensor.mode, sensor.false_positive)
+            update["uniform_weight"] = default_uniform_weight(domain.dim, mode, fp)
         if value.grid is None:
             update["grid"] = COLLISION_DEFAULTS["grid"] if collision else DEFAULT_GRID[domain.dim]
         if sensor is not None:
