@@ -286,3 +286,23 @@ def test_a_screening_search_bounds_the_optimum_within_its_slack(model, seed):
         assert screen.nodes < exact.nodes
     with pytest.raises(ValueError, match="^epsilon:"):
         search.search(x, y, epsilon=-1.0)
+
+
+def test_a_node_budget_spent_before_any_leaf_still_gives_a_pose(model):
+    rng = np.random.default_rng(7)
+    x, y = readings(model, THETA, 80, rng)
+    lik = ContactLikelihood(model, false_positive=0.01, false_negative=0.05)
+    prior = BoxPrior([0.0, 0.0, -np.pi], [1.2, 1.0, np.pi])
+    search = GlobalSearch(lik, prior, resolution=(0.05, math.radians(10.0)), max_nodes=100)
+    result = search.search(x, y)
+    # The roots alone exceed the budget: no leaf was reached, the pose is the best open
+    # node's centre, inside the prior's support and scored exactly.
+    assert result.leaves == 0
+    assert prior.contains(result.theta[None])[0]
+    assert result.log_likelihood == pytest.approx(
+        lik.log_likelihood(result.theta[None], x, y)[0], abs=1e-9)
+    # Uncertified, and its gap still bounds every leaf of the grid.
+    grid = search.grid_poses(x)
+    brute = lik.log_likelihood(grid[prior.contains(grid)], x, y).max()
+    assert not result.certified
+    assert result.log_likelihood < brute <= result.log_likelihood + result.bound_gap

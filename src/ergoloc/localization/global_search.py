@@ -204,7 +204,8 @@ class GlobalSearch:
         Nodes split per step (>= 1); larger batches vectorize better.
     max_nodes : int
         Safety cap on bounded nodes (>= 1); hitting it leaves the result
-        uncertified.
+        uncertified (and, before any leaf, the best pose is that of the open
+        node centres of highest bound).
     mode_margin : float
         Leaves within this many nats of the optimum count as modes (>= 0).
     mode_separation : tuple of float
@@ -387,6 +388,13 @@ class GlobalSearch:
             kids = self._children(nodes, split_angle)
             state.push(kids, self._bounds(kids, g, xbar, bound_readings, state.best + eps),
                        eps)
+        if state.theta is None and state.open_bound.size:
+            # The node budget ran out before any leaf: the centres of the most promising
+            # open nodes give a pose, uncertified (their bounds stay open).
+            poses = self._poses(state.open_nodes, g, xbar)
+            inside = np.flatnonzero(self.prior.contains(poses))
+            top = inside[np.argsort(state.open_bound[inside])[::-1][: self.batch]]
+            self._score_poses(state, poses[top], pts, y, c)
         return self._result(state, pts, y, c, eps)
 
     def _score_leaves(self, state, leaves, g, xbar, pts, y, c) -> None:
