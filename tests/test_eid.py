@@ -267,10 +267,56 @@ def test_mode_mixture_of_one_mode_is_the_plain_density():
     np.testing.assert_array_equal(mixed, plain)
 
 
+def _ring_share(density, points, centre, inner, outer):
+    r = np.hypot(*(points - centre).T)
+    return density[(r > inner) & (r < outer)].sum() / density.sum()
+
+
+def test_disagreement_goes_where_the_modes_predict_different_readings():
+    likelihood, particles, weights = _two_mode_belief()
+    pts = grid_points([0, 0], [1, 1], (40, 40))
+    window = (0.05, 0.1)
+
+    def density(beta):
+        return expected_information_density(likelihood, particles, weights, pts,
+                                             rng=np.random.default_rng(1), mode_window=window,
+                                             disagreement=beta)
+
+    mixture, half, split = density(0.0), density(0.5), density(1.0)
+    small = _share_near(split, pts, [0.8, 0.5]) + _share_near(split, pts, [0.2, 0.5])
+    # Only the small disc, put on opposite sides by the two modes, tells them apart; the
+    # edge of the central disc, the same under both, carries no disagreement.
+    assert small > 0.9
+    assert _ring_share(split, pts, [0.5, 0.5], 0.08, 0.16) < 0.01
+    assert _ring_share(mixture, pts, [0.5, 0.5], 0.08, 0.16) > 0.2
+    # The heavier the disagreement term, the more time at the small discs.
+    shares = [_share_near(d, pts, [0.8, 0.5]) + _share_near(d, pts, [0.2, 0.5])
+              for d in (mixture, half, split)]
+    assert shares[0] < shares[1] < shares[2]
+    np.testing.assert_allclose(half, 0.5 * mixture + 0.5 * split)
+    for d in (half, split):
+        assert np.isclose(d.mean(), 1.0) and np.all(d >= 0)
+
+
+def test_disagreement_of_one_mode_changes_nothing():
+    likelihood, particles, _ = _two_mode_belief()
+    one = particles[:60]
+    pts = grid_points([0, 0], [1, 1], (24, 24))
+
+    def density(**kwargs):
+        return expected_information_density(likelihood, one, np.ones(60), pts,
+                                             rng=np.random.default_rng(2),
+                                             mode_window=(0.05, 0.1), **kwargs)
+
+    np.testing.assert_array_equal(density(disagreement=0.7), density())
+
+
 @pytest.mark.parametrize("kwargs, field", [
     (dict(mode_window=(0.05,)), "mode_window"), (dict(mode_window=(0.05, -1.0)), "mode_window"),
     (dict(mode_window=(0.05, 0.1), mode_share=0.0), "mode_share"),
-    (dict(mode_window=(0.05, 0.1), max_modes=0), "max_modes")])
+    (dict(mode_window=(0.05, 0.1), max_modes=0), "max_modes"),
+    (dict(mode_window=(0.05, 0.1), disagreement=1.5), "disagreement"),
+    (dict(disagreement=0.5), "disagreement")])
 def test_mode_mixture_settings_are_checked(kwargs, field):
     likelihood, particles, weights = _two_mode_belief()
     with pytest.raises(ValueError, match=field):

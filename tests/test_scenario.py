@@ -73,7 +73,7 @@ def test_paper_2d_is_the_contract():
     assert loc.theta == [0.5, 0.6, -1.1] and loc.particles == 1000 and loc.duration == 60.0
     assert (loc.search_lower, loc.search_upper) == ([0.0, 0.0], [1.2, 1.2])
     assert (loc.prior_lower, loc.prior_upper) == ([0.0, 0.0, -PI], [1.2, 1.0, PI])
-    assert (loc.eid_period, loc.eid_grid) == (0.5, 48)
+    assert (loc.eid_period, loc.eid_grid, loc.eid_disagreement) == (0.5, 48, 0.0)
     np.testing.assert_array_equal(s.domain.centre, [0.5, 0.5])
     sensor = s.contact_sensor()
     assert isinstance(sensor, ContactSensor) and sensor.mode == "overlap"
@@ -95,6 +95,7 @@ def test_paper_3d_has_a_torus_and_an_se3_localization():
     assert s.dynamics().n_state == 6
     loc = s.localize
     assert (len(loc.theta), loc.eid_grid, loc.particles, loc.duration) == (6, 24, 2000, 120.0)
+    assert loc.eid_disagreement == 0.0
     moved = s.moved_environment()
     assert moved.dim == 3
     lo, hi = moved.bounds()
@@ -188,6 +189,20 @@ def test_periodic_angle_in_prior():
 
 def _parse(text):
     return tomllib.loads(text)
+
+
+def _with_localize_keys(lines: str):
+    return scenario_from_dict(_parse(PAPER_2D.replace("[localize]\n", f"[localize]\n{lines}\n")))
+
+
+def test_mode_disagreement_follows_the_mode_mixture():
+    assert _with_localize_keys("eid_disagreement = 0.2").localize.eid_disagreement == 0.2
+    off = _with_localize_keys("eid_modes = false\neid_disagreement = 0.0").localize
+    assert (off.eid_modes, off.eid_disagreement) == (False, 0.0)
+    with pytest.raises(ScenarioError, match="localize.eid_disagreement: needs eid_modes = true"):
+        _with_localize_keys("eid_modes = false\neid_disagreement = 0.3")
+    with pytest.raises(ScenarioError, match="localize.eid_disagreement: "):
+        _with_localize_keys("eid_disagreement = 1.5")
 
 
 REMOVE_SENSOR = ('[sensor]\nmode = "overlap"\nrate_hz = 20.0\nfalse_positive = 0.0\n'

@@ -16,6 +16,11 @@ free reading (:func:`evidence_ratio`).
 This module is the one place of the formula; like :mod:`ergoloc.validation`
 every layer may import it.
 
+The information one reading carries about a set of weighted hypotheses,
+``I(theta; y) = H_b(sum_i w_i p_i) - sum_i w_i H_b(p_i)`` with the binary
+entropy ``H_b`` in nats (:func:`mutual_information`), lives here too: it
+scores the EER baseline's stage 2 and the information density's mode term.
+
 Recommended import::
 
     from ergoloc.noise import reading_probability
@@ -24,6 +29,9 @@ Recommended import::
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import xlogy
+
+from ergoloc.validation import check_weights
 
 
 def contact_gain(false_positive: float, false_negative: float) -> float:
@@ -78,3 +86,62 @@ def evidence_ratio(false_positive: float, false_negative: float) -> float:
     """
     fp, fn = float(false_positive), max(float(false_negative), RATE_FLOOR)
     return float(np.log((1.0 - fn) / fp) / np.log((1.0 - fp) / fn))
+
+
+def check_probabilities(p, name: str, ndim: int) -> np.ndarray:
+    """``p`` as a float array of ``ndim`` dimensions with entries in [0, 1], or a
+    ``ValueError`` naming ``name``."""
+    arr = np.asarray(p, dtype=float)
+    if arr.ndim != ndim:
+        raise ValueError(f"{name}: must be a {ndim}-D array, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr > 1):
+        raise ValueError(f"{name}: probabilities must lie in [0, 1]")
+    return arr
+
+
+def binary_entropy(p) -> np.ndarray:
+    """Entropy in nats of a Bernoulli(p) variable, elementwise.
+
+    Parameters
+    ----------
+    p : array_like, any shape
+        Probabilities in ``[0, 1]``.
+
+    Returns
+    -------
+    ndarray, same shape as ``p``
+        ``-p log p - (1 - p) log(1 - p)``, exactly 0 at ``p = 0`` and ``p = 1``
+        and ``log 2`` at ``p = 1/2``.
+    """
+    arr = np.asarray(p, dtype=float)
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr > 1):
+        raise ValueError("p: probabilities must lie in [0, 1]")
+    return -xlogy(arr, arr) - xlogy(1.0 - arr, 1.0 - arr)
+
+
+def mutual_information(p, weights) -> np.ndarray:
+    """``I(theta; y)`` of one binary reading at each point, for a weighted set of hypotheses.
+
+    The information a reading carries about which hypothesis holds: the
+    EER baseline's stage-2 score over the particles, and the information
+    density's mode term over the belief's modes.
+
+    Parameters
+    ----------
+    p : array_like, shape (P, N)
+        ``p[i, j] = p(y = 1 | theta_i, s_j)`` for hypothesis ``i`` at point ``j``.
+    weights : array_like, shape (P,)
+        Hypothesis weights, ``>= 0`` with a positive sum; normalised here.
+
+    Returns
+    -------
+    scores : ndarray, shape (N,)
+        ``H_b(sum_i w_i p_ij) - sum_i w_i H_b(p_ij)`` in nats, in ``[0, log 2]``
+        (non-negative by concavity of ``H_b``; rounding below 0 is set to 0).
+    """
+    prob = check_probabilities(p, "p", 2)
+    w = check_weights("weights", weights, prob.shape[0])
+    w = w / w.sum()
+    marginal = np.clip(w @ prob, 0.0, 1.0)
+    conditional = w @ binary_entropy(prob)
+    return np.maximum(binary_entropy(marginal) - conditional, 0.0)

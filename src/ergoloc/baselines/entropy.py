@@ -15,7 +15,8 @@ only needs the reading's distribution:
       I(theta; y) = H_b(sum_i w_i p_i) - sum_i w_i H_b(p_i),
 
   where ``H_b(p) = -p log p - (1 - p) log(1 - p)`` is the binary entropy in
-  nats (:func:`mutual_information`).  The result does not depend on how the
+  nats (:func:`mutual_information`, which lives with the reading model in
+  :mod:`ergoloc.noise`).  The result does not depend on how the
   particles discretise theta.
 - **Stage 1 (model construction)**: the paper replaces theta by the contact
   event ``y = 1``; the expected reduction is then the entropy of the model's
@@ -35,38 +36,10 @@ Recommended import::
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import xlogy
 
-from ergoloc.validation import check_weights
+from ergoloc.noise import binary_entropy, check_probabilities, mutual_information
 
-
-def _check_probabilities(p, name: str, ndim: int) -> np.ndarray:
-    arr = np.asarray(p, dtype=float)
-    if arr.ndim != ndim:
-        raise ValueError(f"{name}: must be a {ndim}-D array, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr > 1):
-        raise ValueError(f"{name}: probabilities must lie in [0, 1]")
-    return arr
-
-
-def binary_entropy(p) -> np.ndarray:
-    """Entropy in nats of a Bernoulli(p) variable, elementwise.
-
-    Parameters
-    ----------
-    p : array_like, any shape
-        Probabilities in ``[0, 1]``.
-
-    Returns
-    -------
-    ndarray, same shape as ``p``
-        ``-p log p - (1 - p) log(1 - p)``, exactly 0 at ``p = 0`` and ``p = 1``
-        and ``log 2`` at ``p = 1/2``.
-    """
-    arr = np.asarray(p, dtype=float)
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr > 1):
-        raise ValueError("p: probabilities must lie in [0, 1]")
-    return -xlogy(arr, arr) - xlogy(1.0 - arr, 1.0 - arr)
+__all__ = ["binary_entropy", "mutual_information", "prediction_entropy"]
 
 
 def prediction_entropy(p) -> np.ndarray:
@@ -82,28 +55,4 @@ def prediction_entropy(p) -> np.ndarray:
     scores : ndarray, shape (N,)
         ``H_b(p_j)`` in nats, in ``[0, log 2]``.
     """
-    return binary_entropy(_check_probabilities(p, "p", 1))
-
-
-def mutual_information(p, weights) -> np.ndarray:
-    """Stage-2 EER score: ``I(theta; y)`` at each candidate point for a particle belief.
-
-    Parameters
-    ----------
-    p : array_like, shape (P, N)
-        ``p[i, j] = p(y = 1 | theta_i, s_j)`` for particle ``i`` at point ``j``.
-    weights : array_like, shape (P,)
-        Particle weights, ``>= 0`` with a positive sum; normalised here.
-
-    Returns
-    -------
-    scores : ndarray, shape (N,)
-        ``H_b(sum_i w_i p_ij) - sum_i w_i H_b(p_ij)`` in nats, in ``[0, log 2]``
-        (non-negative by concavity of ``H_b``; rounding below 0 is set to 0).
-    """
-    prob = _check_probabilities(p, "p", 2)
-    w = check_weights("weights", weights, prob.shape[0])
-    w = w / w.sum()
-    marginal = np.clip(w @ prob, 0.0, 1.0)
-    conditional = w @ binary_entropy(prob)
-    return np.maximum(binary_entropy(marginal) - conditional, 0.0)
+    return binary_entropy(check_probabilities(p, "p", 1))

@@ -151,7 +151,8 @@ class LocalizeStepper(StageStepper):
         window = self.pf.settings.estimate_window if loc.eid_modes else None
         eid = expected_information_grid(self.likelihood, self.pf.particles, self.pf.weights,
                                         self._lower, self._upper, self._eid_shape,
-                                        rng=self._streams["eid"], mode_window=window)
+                                        rng=self._streams["eid"], mode_window=window,
+                                        disagreement=loc.eid_disagreement)
         target = exploration_target(eid, loc.uniform_weight) if loc.uniform_weight else eid
         return self._reachable(target, self._eid_points)
 

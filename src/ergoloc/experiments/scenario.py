@@ -601,6 +601,12 @@ class LocalizeConfig(_Table):
     """Make the information density the mixture of the belief's modes' own densities, each
     weighted by its probability (``expected_information_density`` with ``mode_window`` the
     filter's ``estimate_window``); false: the paper's expectation over the whole belief."""
+    eid_disagreement: float = Field(default=0.0, ge=0, le=1)
+    """Share of the information density given to the places where the belief's modes predict
+    different readings (the information a reading carries about which mode holds,
+    ``expected_information_density`` with ``disagreement``), in [0, 1]; a positive share
+    needs ``eid_modes``.  Default 0: measured faster, not more often right
+    (docs/design-notes.md)."""
     environment_inside: bool = True
     """Use the premise that W contains the whole environment as prior knowledge: poses that
     move the learned environment out of W have zero prior probability."""
@@ -656,6 +662,9 @@ class LocalizeConfig(_Table):
         if not _inside(self.x0, self.search_lower, self.search_upper):
             raise ValueError(f"x0: must lie in the search space {self.search_lower} - "
                              f"{self.search_upper}, got {self.x0}")
+        if self.eid_disagreement and not self.eid_modes:
+            raise ValueError("eid_disagreement: needs eid_modes = true (the modes it compares), "
+                             f"got {self.eid_disagreement}")
         defaults = {"eid_grid": DEFAULT_EID_GRID[dim], "eid_period": DEFAULT_EID_PERIOD[dim]}
         missing = {k: v for k, v in defaults.items() if getattr(self, k) is None}
         return self.model_copy(update=missing) if missing else self

@@ -56,6 +56,7 @@ from ergoloc.localization.estimate import mode_labels
 from ergoloc.localization.likelihood import ContactLikelihood
 from ergoloc.localization.measurement import model_gradient
 from ergoloc.localization.resampling import systematic_resample
+from ergoloc.noise import mutual_information
 from ergoloc.validation import (
     check_array,
     check_instance,
@@ -222,7 +223,8 @@ def expected_information_density(likelihood: ContactLikelihood, particles, weigh
                                  rng: np.random.Generator, n_samples: int = 100,
                                  regularization: float = 1e-2, sigma: float | None = None,
                                  variance_floor: float = 1e-2, mode_window=None,
-                                 mode_share: float = 0.05, max_modes: int = 8) -> np.ndarray:
+                                 mode_share: float = 0.05, max_modes: int = 8,
+                                 disagreement: float = 0.0) -> np.ndarray:
     """EID ``phi(s)`` of paper Eq. 5 at search-space points, normalized to mean 1.
 
     With ``mode_window`` the belief sample is first grouped into its modes
@@ -236,6 +238,20 @@ def expected_information_density(likelihood: ContactLikelihood, particles, weigh
     object that looks the same under every mode) and starves the places
     that would tell the modes apart.
 
+    The mixture still puts each group's time where *its own* model is
+    informative, which may be where the groups predict the same readings.
+    With ``disagreement = beta > 0`` a share ``beta`` of the density goes to
+    the information a reading carries about which group holds,
+
+        D(s) = H_b(sum_c w_c Gamma_c(s)) - sum_c w_c H_b(Gamma_c(s)),
+
+    ``Gamma_c(s)`` the group's mean probability of a contact reading at ``s``
+    and ``H_b`` the binary entropy (:func:`ergoloc.noise.mutual_information`,
+    the EER score over the groups instead of the particles): the result is
+    ``(1 - beta) sum_c w_c phi_c(s) + beta D(s) / mean(D)``.  ``D`` is zero
+    for a single group, and then (or where ``D`` vanishes everywhere) the
+    result is the mixture alone.
+
     Parameters
     ----------
     likelihood, particles, weights, points, rng, n_samples, sigma, variance_floor
@@ -248,6 +264,9 @@ def expected_information_density(likelihood: ContactLikelihood, particles, weigh
         Least weight of a mode, in (0, 1].
     max_modes : int
         Most modes, >= 1.
+    disagreement : float
+        Share ``beta`` of the groups' disagreement ``D``, in [0, 1]; it needs
+        ``mode_window``.
 
     Returns
     -------
@@ -256,6 +275,9 @@ def expected_information_density(likelihood: ContactLikelihood, particles, weigh
     """
     check_instance("likelihood", likelihood, ContactLikelihood)
     pts = check_array("points", points, (None, likelihood.dim))
+    check_interval("disagreement", disagreement, 0.0, 1.0, closed="both")
+    if disagreement > 0 and mode_window is None:
+        raise ValueError("disagreement: needs mode_window (the groups it compares)")
     theta, w = _belief_sample(particles, weights, n_samples, rng, likelihood.pose_dim)
     if mode_window is None:
         labels = np.zeros(theta.shape[0], dtype=int)
@@ -265,13 +287,28 @@ def expected_information_density(likelihood: ContactLikelihood, particles, weigh
         check_integer("max_modes", max_modes, 1)
         labels = mode_labels(theta, w, mode_window, min_share=mode_share,
                              max_modes=max_modes)
+    groups = [labels == group for group in np.unique(labels)]
+    share = np.array([np.sum(w[keep]) for keep in groups]) / np.sum(w)
     density = np.zeros(pts.shape[0])
-    for group in np.unique(labels):
-        keep = labels == group
+    for keep, w_c in zip(groups, share, strict=True):
         m = _information_matrix(likelihood, theta[keep], w[keep], pts, sigma, variance_floor)
-        density += (np.sum(w[keep]) / np.sum(w)) * information_density_from_matrix(
-            m, regularization)
+        density += w_c * information_density_from_matrix(m, regularization)
+    if disagreement > 0 and len(groups) > 1:
+        split = _group_disagreement(likelihood, theta, w, groups, share, pts)
+        if split is not None:
+            density = (1.0 - disagreement) * density + disagreement * split
     return density
+
+
+def _group_disagreement(likelihood: ContactLikelihood, theta, w, groups, share,
+                        pts) -> np.ndarray | None:
+    """``D(s)`` of :func:`expected_information_density`, normalized to mean 1 (``None`` if
+    it vanishes at every point)."""
+    gamma = likelihood.noisy_contact(likelihood.prob_contact(theta, pts))
+    per_group = np.stack([w[keep] @ gamma[keep] / np.sum(w[keep]) for keep in groups])
+    d = mutual_information(np.clip(per_group, 0.0, 1.0), share)
+    total = float(np.sum(d))
+    return d * (d.size / total) if total > 0 else None
 
 
 def expected_information_grid(likelihood: ContactLikelihood, particles, weights, lower, upper,
