@@ -1,9 +1,11 @@
 """The import rules of docs/architecture.md hold in the source tree.
 
-:data:`ALLOWED` is that page's table of allowed imports; keep the two the same.
+:data:`ALLOWED` is that page's table of allowed imports; a test reads the
+table from the page and checks that the two are the same.
 """
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -76,6 +78,32 @@ def test_relative_imports_are_resolved_and_checked():
 
 FILES = sorted(p for p in SRC.rglob("*.py")
                if _package(p) not in ("__init__", "__main__"))
+
+
+ARCHITECTURE = Path(__file__).resolve().parents[1] / "docs" / "architecture.md"
+
+
+def _page_table() -> dict[str, set[str]]:
+    """The allowed-imports table of docs/architecture.md, as package -> modules (without
+    the :data:`SHARED` floors, which every package may import)."""
+    lines = ARCHITECTURE.read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("| package"))
+    table: dict[str, set[str]] = {}
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        name, rule = (cell.strip() for cell in line.strip("|").split("|"))
+        allowed = set(re.findall(r"`([^`]+)`", rule))
+        if "everything above" in rule:
+            allowed |= set(table) - SHARED
+        if "everything below it" in rule:
+            allowed |= {m for base in allowed for m in table.get(base, set())}
+        table[name.strip("`").removeprefix("ergoloc.")] = allowed - SHARED
+    return table
+
+
+def test_the_rules_are_the_table_of_the_architecture_page():
+    assert _page_table() == ALLOWED
 
 
 def test_every_package_of_the_tree_has_a_rule():
