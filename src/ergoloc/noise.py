@@ -71,8 +71,8 @@ def contact_probability(reading, false_positive: float, false_negative: float):
     return (reading - false_positive) / contact_gain(false_positive, false_negative)
 
 
-#: Floor of the false-negative rate in :func:`evidence_ratio` (the stage-2 likelihood's
-#: default clip).
+#: Floor of a reading's probability: the stage-2 likelihood's default clip (``ContactLikelihood``'s
+#: ``eps``), and so the false-negative rate :func:`evidence_ratio` floors at.
 RATE_FLOOR = 1e-3
 
 

@@ -204,8 +204,9 @@ class GlobalSearch:
         Nodes split per step (>= 1); larger batches vectorize better.
     max_nodes : int
         Safety cap on bounded nodes (>= 1); hitting it leaves the result
-        uncertified (and, before any leaf, the best pose is that of the open
-        node centres of highest bound).
+        uncertified unless the best pose already meets every open bound (before
+        any leaf, the best pose is that of the open node centres of highest
+        bound).
     mode_margin : float
         Leaves within this many nats of the optimum count as modes (>= 0).
     mode_separation : tuple of float
@@ -390,7 +391,7 @@ class GlobalSearch:
                        eps)
         if state.theta is None and state.open_bound.size:
             # The node budget ran out before any leaf: the centres of the most promising
-            # open nodes give a pose, uncertified (their bounds stay open).
+            # open nodes give a pose, certified only if it already meets every open bound.
             poses = self._poses(state.open_nodes, g, xbar)
             inside = np.flatnonzero(self.prior.contains(poses))
             top = inside[np.argsort(state.open_bound[inside])[::-1][: self.batch]]

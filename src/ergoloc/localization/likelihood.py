@@ -40,7 +40,7 @@ from ergoloc.localization.backends import PARALLEL_WORK, compiled, use_compiled
 from ergoloc.localization.measurement import check_model, model_dim, model_probability
 from ergoloc.models.base import check_points
 from ergoloc.models.grid import GridModel
-from ergoloc.noise import contact_gain, reading_probability
+from ergoloc.noise import RATE_FLOOR, contact_gain, reading_probability
 from ergoloc.validation import check_integer, check_interval, check_noise_rates
 from ergoloc.world import transform, transform3
 
@@ -79,7 +79,7 @@ class ContactLikelihood:
         P(y = 0 | contact), in ``[0, 1)``; ``false_positive + false_negative < 1``.
     eps : float
         Clip level in ``(0, 0.5)``: a reading's probability is kept in
-        ``[eps, 1 - eps]``.
+        ``[eps, 1 - eps]``; default :data:`ergoloc.noise.RATE_FLOOR`.
     max_block : int
         Largest number of (pose, point) pairs evaluated at once (>= 1).
     backend : {"auto", "numpy", "numba"}
@@ -96,7 +96,7 @@ class ContactLikelihood:
     """
 
     def __init__(self, model, false_positive: float = 0.0, false_negative: float = 0.0,
-                 eps: float = 1e-3, max_block: int = 1 << 14, backend: str = "auto"):
+                 eps: float = RATE_FLOOR, max_block: int = 1 << 14, backend: str = "auto"):
         check_model(model)
         self.false_positive, self.false_negative = check_noise_rates(false_positive,
                                                                      false_negative)
