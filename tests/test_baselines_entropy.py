@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from ergoloc.baselines.entropy import binary_entropy, mutual_information, prediction_entropy
+from ergoloc.baselines.entropy import prediction_entropy
+from ergoloc.noise import binary_entropy, mutual_information
 
 LN2 = np.log(2.0)
 

@@ -531,3 +531,14 @@ def test_a_learner_error_outside_the_table_is_placed_at_the_table():
     assert learner_value_problems("kernel", [0.0, 0.0], [1.0, -1.0], {"bandwidth": 0.05}) == [
         ((), "bounds: must be lower < upper on every axis, got lower=[0.0, 0.0] upper=[1.0, -1.0]")]
     assert learner_value_problems("svm", [0.0, 0.0], [1.0, 1.0], {"sigma2": 0.01}) == []
+
+
+@pytest.mark.parametrize("learner, options, field", [
+    ("svm", {"sigma2": -1.0}, "sigma2"), ("gp", {"length_scale_bounds": [0.2, 0.1]},
+                                         "length_scale_bounds"),
+    ("kernel", {"shape": [8]}, "shape"), ("kernel", {"outside": "wrap"}, "outside"),
+])
+def test_a_learner_error_is_placed_at_its_option(learner, options, field):
+    [(where, rule)] = learner_value_problems(learner, [0.0, 0.0], [1.0, 1.0], options)
+    assert where == (field,)
+    assert rule.startswith("must ") and not rule.startswith(field)

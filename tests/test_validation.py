@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from ergoloc.validation import (
+    InvalidValue,
     check_array,
     check_bounded,
     check_box,
@@ -130,3 +131,12 @@ def test_settings_come_from_none_a_mapping_or_an_instance():
         check_settings("drive", {"gain": 0.0}, Settings)
     with pytest.raises(ValueError, match="^drive: must be a Settings or a mapping, got int$"):
         check_settings("drive", 3, Settings)
+
+
+def test_an_error_carries_its_field_and_rule_apart_from_the_message():
+    with pytest.raises(InvalidValue) as info:
+        check_positive("moves[1].at", -2.0)
+    err = info.value
+    assert isinstance(err, ValueError)
+    assert (err.field, err.rule) == ("moves[1].at", "must be > 0, got -2.0")
+    assert str(err) == "moves[1].at: must be > 0, got -2.0"

@@ -2,13 +2,15 @@
 
 Each ``check_*`` function validates one value, returns it in its working
 type (a float, an int or a float array) and otherwise raises
-``ValueError`` with one line in one format::
+:class:`InvalidValue` (a ``ValueError``) with one line in one format::
 
     <field>: must be <rule>, got <value>
 
 so a caller names the field and never writes the rule or the message
-again.  Checks that only one class needs (a polygon's edges, a matrix
-being positive definite) stay with that class.  This module imports only
+again, and code that reports errors at their place (a scenario file's
+line) reads the field from the error instead of parsing the message.
+Checks that only one class needs (a polygon's edges, a matrix being
+positive definite) stay with that class.  This module imports only
 numpy and sits at the bottom of the layers with :mod:`ergoloc.names` and
 :mod:`ergoloc.grids`.
 
@@ -31,6 +33,23 @@ _BOUND_SLACK = 1e-9
 """Relative slack on a bound, for rounding in the code that computed the value."""
 
 
+class InvalidValue(ValueError):
+    """A bad value: ``str(err)`` is ``"<field>: <rule>"``.
+
+    Attributes
+    ----------
+    field : str
+        The value's name, as the caller spelt it (``"sigma2"``, ``"moves[1].at"``).
+    rule : str
+        What is wrong and what is allowed (``"must be > 0, got -1.0"``).
+    """
+
+    def __init__(self, field: str, rule: str):
+        super().__init__(f"{field}: {rule}")
+        self.field = field
+        self.rule = rule
+
+
 def _show(value) -> str:
     """``value`` as it appears after ``got`` in a message."""
     if isinstance(value, np.ndarray):
@@ -45,7 +64,7 @@ def _real(name: str, value, rule: str) -> float:
         ok, value = True, value.item()
     x = float(value) if ok else float("nan")
     if not np.isfinite(x):
-        raise ValueError(f"{name}: must be {rule}, got {_show(value)}")
+        raise InvalidValue(name, f"must be {rule}, got {_show(value)}")
     return x
 
 
@@ -62,7 +81,7 @@ def check_positive(name: str, value, *, allow_inf: bool = False) -> float:
     rule = "> 0 (inf allowed)" if allow_inf else "> 0"
     x = _real(name, value, rule)
     if x <= 0:
-        raise ValueError(f"{name}: must be {rule}, got {_show(value)}")
+        raise InvalidValue(name, f"must be {rule}, got {_show(value)}")
     return x
 
 
@@ -70,7 +89,7 @@ def check_non_negative(name: str, value) -> float:
     """Return ``value`` as a float if it is a finite number >= 0."""
     x = _real(name, value, ">= 0")
     if x < 0:
-        raise ValueError(f"{name}: must be >= 0, got {_show(value)}")
+        raise InvalidValue(name, f"must be >= 0, got {_show(value)}")
     return x
 
 
@@ -96,7 +115,7 @@ def check_interval(name: str, value, low: float, high: float, *,
     above = x >= low if left else x > low
     below = x <= high if right else x < high
     if not (above and below):
-        raise ValueError(f"{name}: must be {rule}, got {_show(value)}")
+        raise InvalidValue(name, f"must be {rule}, got {_show(value)}")
     return x
 
 
@@ -114,7 +133,7 @@ def check_noise_rates(false_positive, false_negative) -> tuple[float, float]:
     fp = check_rate("false_positive", false_positive)
     fn = check_rate("false_negative", false_negative)
     if fp + fn >= 1.0:
-        raise ValueError(f"false_positive: must be < 1 - false_negative = {1.0 - fn:g} (a "
+        raise InvalidValue("false_positive", f"must be < 1 - false_negative = {1.0 - fn:g} (a "
                          f"reading carries no information at fp + fn = 1), got {fp!r}")
     return fp, fn
 
@@ -123,7 +142,7 @@ def check_integer(name: str, value, minimum: int = 0) -> int:
     """Return ``value`` as an int if it is an integer (not a bool) >= ``minimum``."""
     ok = isinstance(value, numbers.Integral) and not isinstance(value, bool)
     if not ok or value < minimum:
-        raise ValueError(f"{name}: must be an integer >= {minimum}, got {_show(value)}")
+        raise InvalidValue(name, f"must be an integer >= {minimum}, got {_show(value)}")
     return int(value)
 
 
@@ -137,9 +156,9 @@ def check_event_times(name: str, times, end: float | None = None, key: str = "")
         field = f"{name}[{i}]{key}"
         out[i] = x = check_positive(field, value)
         if end is not None and x >= end:
-            raise ValueError(f"{field}: must be < {end:g}, got {_show(value)}")
+            raise InvalidValue(field, f"must be < {end:g}, got {_show(value)}")
         if i and x <= out[i - 1]:
-            raise ValueError(f"{field}: must be > {name}[{i - 1}]{key} = {out[i - 1]:g} "
+            raise InvalidValue(field, f"must be > {name}[{i - 1}]{key} = {out[i - 1]:g} "
                              f"(strictly increasing), got {_show(value)}")
     return out
 
@@ -147,7 +166,7 @@ def check_event_times(name: str, times, end: float | None = None, key: str = "")
 def check_flag(name: str, value) -> bool:
     """Return ``value`` if it is a bool (``true`` or ``false`` in a scenario file)."""
     if not isinstance(value, bool):
-        raise ValueError(f"{name}: must be true or false, got {_show(value)}")
+        raise InvalidValue(name, f"must be true or false, got {_show(value)}")
     return value
 
 
@@ -155,21 +174,21 @@ def check_choice(name: str, value, choices):
     """Return ``value`` if it is one of ``choices``."""
     if value not in choices:
         listed = ", ".join(str(c) for c in choices)
-        raise ValueError(f"{name}: must be one of {listed}, got {_show(value)}")
+        raise InvalidValue(name, f"must be one of {listed}, got {_show(value)}")
     return value
 
 
 def check_text(name: str, value) -> str:
     """Return ``value`` if it is a non-empty string (a name, a topic)."""
     if not isinstance(value, str) or not value:
-        raise ValueError(f"{name}: must be a non-empty string, got {_show(value)}")
+        raise InvalidValue(name, f"must be a non-empty string, got {_show(value)}")
     return value
 
 
 def check_generator(name: str, rng) -> np.random.Generator:
     """Return ``rng`` if it is a ``numpy.random.Generator``."""
     if not isinstance(rng, np.random.Generator):
-        raise ValueError(f"{name}: must be a numpy.random.Generator, got {type(rng).__name__}")
+        raise InvalidValue(name, f"must be a numpy.random.Generator, got {type(rng).__name__}")
     return rng
 
 
@@ -188,14 +207,14 @@ def check_settings(name: str, value, cls: type):
         try:
             return cls(**value)
         except TypeError as err:
-            raise ValueError(f"{name}: unknown setting ({err})") from err
-    raise ValueError(f"{name}: must be a {cls.__name__} or a mapping, got {type(value).__name__}")
+            raise InvalidValue(name, f"unknown setting ({err})") from err
+    raise InvalidValue(name, f"must be a {cls.__name__} or a mapping, got {type(value).__name__}")
 
 
 def check_instance(name: str, value, cls: type):
     """Return ``value`` if it is an instance of ``cls``."""
     if not isinstance(value, cls):
-        raise ValueError(f"{name}: must be a {cls.__name__}, got {type(value).__name__}")
+        raise InvalidValue(name, f"must be a {cls.__name__}, got {type(value).__name__}")
     return value
 
 
@@ -219,12 +238,12 @@ def check_array(name: str, value, shape=None) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a numeric array, got {_show(value)}") from None
+        raise InvalidValue(name, f"must be a numeric array, got {_show(value)}") from None
     if shape is not None and (arr.ndim != len(shape) or any(
             n is not None and n != m for n, m in zip(shape, arr.shape, strict=True))):
-        raise ValueError(f"{name}: must have shape {_shape_text(shape)}, got shape {arr.shape}")
+        raise InvalidValue(name, f"must have shape {_shape_text(shape)}, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: must be finite, got {_show(arr)}")
+        raise InvalidValue(name, f"must be finite, got {_show(arr)}")
     return arr
 
 
@@ -232,7 +251,7 @@ def check_positive_array(name: str, value, shape=None) -> np.ndarray:
     """Return ``value`` as a finite float array (of ``shape``) whose entries are all > 0."""
     arr = check_array(name, value, shape)
     if np.any(arr <= 0):
-        raise ValueError(f"{name}: every entry must be > 0, got {_show(arr)}")
+        raise InvalidValue(name, f"every entry must be > 0, got {_show(arr)}")
     return arr
 
 
@@ -256,7 +275,7 @@ def check_bounded(name: str, value, bound, bound_name: str, shape=None) -> np.nd
     arr = check_array(name, value, shape)
     limit = np.asarray(bound, dtype=float)
     if np.any(np.abs(arr) > limit * (1.0 + _BOUND_SLACK)):
-        raise ValueError(f"{name}: must satisfy |{name}_i| <= {bound_name} = {_show(limit)}, "
+        raise InvalidValue(name, f"must satisfy |{name}_i| <= {bound_name} = {_show(limit)}, "
                          f"got {_show(arr)}")
     return arr
 
@@ -266,7 +285,7 @@ def check_weights(name: str, value, n: int) -> np.ndarray:
     (not normalized)."""
     arr = check_array(name, value, (n,))
     if np.any(arr < 0) or not arr.sum() > 0:
-        raise ValueError(f"{name}: must be >= 0 with a positive sum, got {_show(arr)}")
+        raise InvalidValue(name, f"must be >= 0 with a positive sum, got {_show(arr)}")
     return arr
 
 
@@ -291,12 +310,12 @@ def check_box(lower, upper, *, names=("lower", "upper"),
     if dim is not None:
         for name, arr in ((low_name, lo), (high_name, hi)):
             if arr.shape != (dim,):
-                raise ValueError(f"{name}: must have shape ({dim},), got shape {arr.shape}")
+                raise InvalidValue(name, f"must have shape ({dim},), got shape {arr.shape}")
     elif lo.size != hi.size or lo.size == 0:
-        raise ValueError(f"{high_name}: must have as many coordinates (>= 1) as "
+        raise InvalidValue(high_name, f"must have as many coordinates (>= 1) as "
                          f"{'lower' if one else low_name}, got {hi.size} and {lo.size}")
     if np.any(lo >= hi):
         rule = "lower < upper" if one else f"> {low_name}"
-        raise ValueError(f"{high_name}: must be {rule} on every axis, got "
+        raise InvalidValue(high_name, f"must be {rule} on every axis, got "
                          f"lower={lo.tolist()} upper={hi.tolist()}")
     return lo, hi

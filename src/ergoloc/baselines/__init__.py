@@ -19,7 +19,7 @@ Recommended import::
 from __future__ import annotations
 
 from ergoloc.baselines.eer import EERController
-from ergoloc.baselines.entropy import binary_entropy, mutual_information, prediction_entropy
+from ergoloc.baselines.entropy import prediction_entropy
 from ergoloc.baselines.lawnmower import LawnmowerController, boustrophedon_waypoints
 from ergoloc.baselines.lqr import LQRTracker
 from ergoloc.baselines.random_walk import RandomWalkController
@@ -32,10 +32,8 @@ __all__ = [
     "LQRTracker",
     "LawnmowerController",
     "RandomWalkController",
-    "binary_entropy",
     "boustrophedon_waypoints",
     "make_baseline",
-    "mutual_information",
     "prediction_entropy",
 ]
 

@@ -4,7 +4,7 @@ Greedy information gathering as compared against ergodic control in the
 paper: at every replanning instant draw ``n_candidates`` (200 in the paper)
 points uniformly in the search box with the caller's Generator, score each
 with the expected entropy reduction ``H(theta) - E[H(theta | y)]`` (a scoring
-function supplied by the caller, e.g. :func:`ergoloc.baselines.entropy.
+function supplied by the caller, e.g. :func:`ergoloc.noise.
 mutual_information` over the particle belief in stage 2 or
 :func:`~ergoloc.baselines.entropy.prediction_entropy` of the model in stage 1),
 and track the best point (first one on ties) with the discrete LQR

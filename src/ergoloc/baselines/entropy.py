@@ -29,17 +29,16 @@ positive/negative rates if the caller models them).  ``0 log 0 = 0`` exactly
 
 Recommended import::
 
-    from ergoloc.baselines.entropy import (
-        binary_entropy, mutual_information, prediction_entropy)
+    from ergoloc.baselines.entropy import prediction_entropy
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ergoloc.noise import binary_entropy, check_probabilities, mutual_information
+from ergoloc.noise import binary_entropy, check_probabilities
 
-__all__ = ["binary_entropy", "mutual_information", "prediction_entropy"]
+__all__ = ["prediction_entropy"]
 
 
 def prediction_entropy(p) -> np.ndarray:

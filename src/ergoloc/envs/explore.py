@@ -33,10 +33,10 @@ import math
 
 import numpy as np
 
-from ergoloc.baselines import binary_entropy
 from ergoloc.envs.base import StageEnv
 from ergoloc.experiments.explore_stepper import ExploreStepper
 from ergoloc.models import GridModel
+from ergoloc.noise import binary_entropy
 
 
 class ExploreEnv(StageEnv):

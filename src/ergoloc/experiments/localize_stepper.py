@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ergoloc.baselines import mutual_information
 from ergoloc.experiments.controllers import InformedController
 from ergoloc.experiments.explore_stepper import exploration_target
 from ergoloc.experiments.robots import make_robot
@@ -29,6 +28,7 @@ from ergoloc.grids import grid_points
 from ergoloc.localization import ContactLikelihood, ParticleFilter, expected_information_grid
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.models import GridModel
+from ergoloc.noise import mutual_information
 from ergoloc.world.robot import Observation
 
 #: Particles drawn as transparent objects in figures, per frame.

@@ -27,6 +27,7 @@ import typing
 from collections.abc import Mapping
 
 from ergoloc.models import learner_parameters, make_model
+from ergoloc.validation import InvalidValue
 
 #: Robot constructor parameters a run fills in from the scenario, by backend.
 SUPPLIED_TO_ROBOT = {
@@ -121,11 +122,13 @@ def learner_value_problems(learner: str, lower, upper, options: Mapping) -> list
 
     The estimator is built on the domain box ``lower, upper`` and checks its
     parameters as its ``fit`` would (:meth:`~ergoloc.models.base.ContactModel.check_params`);
-    the error, ``name: rule``, is placed at ``name`` when that is an option of the table.
+    the error (:class:`~ergoloc.validation.InvalidValue`) is placed at its field when
+    that is an option of the table, else (or for any other ``ValueError``) at the table.
     """
     try:
         make_model(learner, lower, upper, **options).check_params()
+    except InvalidValue as err:
+        return [((err.field,), err.rule) if err.field in options else ((), str(err))]
     except ValueError as err:
-        name, _, rule = str(err).partition(": ")
-        return [((name,), rule) if name in options else ((), str(err))]
+        return [((), str(err))]
     return []

@@ -35,7 +35,13 @@ from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
 from ergoloc.models.base import ContactModel, as_generator
 from ergoloc.models.sampling import compress_samples
-from ergoloc.validation import check_array, check_flag, check_integer, check_positive
+from ergoloc.validation import (
+    InvalidValue,
+    check_array,
+    check_flag,
+    check_integer,
+    check_positive,
+)
 
 #: Finite-difference step of the gradient, as a fraction of the length scale.
 FD_RELATIVE_STEP = 1e-3
@@ -100,7 +106,7 @@ class GPContactModel(ContactModel):
             bounds = getattr(self, name)
             low, high = check_array(name, bounds, (2,))
             if not 0.0 < low < high:
-                raise ValueError(f"{name}: must be a pair 0 < low < high, got {bounds!r}")
+                raise InvalidValue(name, f"must be a pair 0 < low < high, got {bounds!r}")
         as_generator(self.random_state)
         return self
 

@@ -47,7 +47,7 @@ from scipy.ndimage import gaussian_filter
 from ergoloc.grids import as_box
 from ergoloc.models.base import CLASSES, ContactModel, check_samples
 from ergoloc.models.interp import interpolate
-from ergoloc.validation import check_choice, check_positive
+from ergoloc.validation import InvalidValue, check_choice, check_positive
 
 #: Cells per axis when ``shape`` is not given.
 DEFAULT_CELLS = 64
@@ -155,7 +155,8 @@ class KernelContactModel(ContactModel):
         if not (isinstance(shape, Sequence | np.ndarray) and len(shape) == v
                 and all(isinstance(n, numbers.Integral) and not isinstance(n, bool) and n >= 1
                         for n in shape)):
-            raise ValueError(f"shape: must be {v} ints >= 1 (image convention), got {self.shape!r}")
+            raise InvalidValue("shape", f"must be {v} ints >= 1 (image convention), "
+                               f"got {self.shape!r}")
         return lower, upper, tuple(int(n) for n in shape)
 
     def _reset(self) -> None:
