@@ -32,8 +32,11 @@ close to the paper's 1.2 m x 1 m one.
 
 Contact parameters: the floor's friction (0.8) governs rolling; objects and
 walls have low friction (0.2) and a soft, under-damped contact
-(``solref = (0.01, 0.3)``, dominant through ``solmix``) so that the robot
-bumps and rebounds instead of sticking.
+(``solref = (0.01, 0.3)``) so that the robot bumps and rebounds instead of
+sticking.  Their geoms have a higher ``priority`` than the robot's, so these
+parameters apply to a robot-obstacle contact as they are, not mixed with the
+robot's (the same scene loads in MuJoCo 3.1 to 4.2; 4.1 no longer accepts
+the ``solmix`` weights an earlier scene used for this).
 
 Recommended import::
 
@@ -342,7 +345,7 @@ def build_scene(
     s = float(length_scale)
     obstacle = (
         f'friction="{body.obstacle_friction:.6g} 0.005 0.0001" '
-        f'solref="{body.bump_timeconst:.6g} {body.bump_dampratio:.6g}" solmix="1000" '
+        f'solref="{body.bump_timeconst:.6g} {body.bump_dampratio:.6g}" priority="1" '
         'material="object"'
     )
     assets, geoms, geom_object = _object_geoms(pieces, s, object_height, obstacle)
