@@ -15,8 +15,9 @@ class WalledIntegrator:
 
     description = RobotDescription(n_control=2)
 
-    def __init__(self, order: int = 2):
+    def __init__(self, order: int = 2, ceiling: float = np.inf):
         self.order = order
+        self.ceiling = ceiling  # a second wall, at y = ceiling
         self.commands: list[np.ndarray] = []
 
     def reset(self, seed=None):
@@ -33,6 +34,8 @@ class WalledIntegrator:
         self.p = self.p + self.v * duration
         if self.p[0] > WALL:
             self.p[0], self.v[0] = WALL, min(self.v[0], 0.0)
+        if self.p[1] > self.ceiling:
+            self.p[1], self.v[1] = self.ceiling, min(self.v[1], 0.0)
         self.t += duration
         return self._obs()
 
@@ -78,6 +81,60 @@ def test_the_wrapper_backs_away_along_the_normal_and_slides(order):
     assert longest_stall(t, p, 0.03) < 5.0
 
 
+class JostledIntegrator(WalledIntegrator):
+    """Wedged in a pocket barely wider than itself: whatever it is told, it rattles 2.4 cm
+    to and fro between the pocket's walls, until an escape starts."""
+
+    def __init__(self):
+        super().__init__(order=1)
+        self.free = False
+
+    def step(self, u, duration):
+        if self.free:
+            return super().step(u, duration)
+        self.commands.append(np.asarray(u, dtype=float).copy())
+        self.t += duration
+        self.p = np.array([0.4 + 0.012 * np.sign(np.sin(2 * np.pi * self.t / 0.8)), 0.5])
+        return self._obs()
+
+
+def _escaping_steps(robot, u, seconds):
+    """After each step of ``seconds`` pushing with ``u``: whether it is escaping, and where."""
+    robot.reset()
+    steps = [robot.step(u, DT) for _ in range(round(seconds / DT))]
+    return [o.info["escaping"] for o in steps], np.array([o.position for o in steps])
+
+
+def test_a_robot_rattling_in_a_pocket_is_caught_by_the_slow_test():
+    # It leaves 2 cm within every 1 s window, so only the slow test (3 cm in 3 s) sees it.
+    fast_only = EscapeSettings(slow_window=1.0, slow_radius=0.02)
+    robot = EscapingRobot(JostledIntegrator(), u_max=1.0, settings=fast_only)
+    assert not any(_escaping_steps(robot, np.array([1.0, 0.0]), 10.0)[0])
+    robot = EscapingRobot(JostledIntegrator(), u_max=1.0)
+    escaping, _ = _escaping_steps(robot, np.array([1.0, 0.0]), 10.0)
+    first = escaping.index(True) * DT
+    assert robot.settings.slow_window <= first + DT < robot.settings.slow_window + 0.2
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_a_blocked_slide_goes_back_the_way_it_came_within_its_timeout(order):
+    # The slide along the wall (towards +y) meets a second wall 1 cm on.
+    inner = WalledIntegrator(order, ceiling=0.51)
+    robot = EscapingRobot(inner, u_max=1.0)
+    escaping, p = _escaping_steps(robot, np.array([1.0, 0.0]), 12.0)
+    assert robot.escapes >= 1
+    # The first escape (it starts after step `start` and steers the next `length` steps):
+    # back away from x = WALL, then the slide, reversed to -y once blocked.
+    start = escaping.index(True)
+    length = escaping[start:].index(False)
+    assert length * DT <= 2 * robot.settings.leg_timeout + DT
+    assert inner.commands[start + 1][0] < 0
+    during = p[start:start + length + 1]
+    assert during[:, 0].min() < WALL - 0.5 * robot.settings.backoff
+    blocked = int(np.argmax(during[:, 1] >= 0.51 - 1e-9))
+    assert blocked > 0 and during[blocked:, 1].min() < 0.5 - 0.02
+
+
 def test_a_robot_told_to_stay_is_not_stalled():
     robot = EscapingRobot(WalledIntegrator(), u_max=1.0)
     obs, _, _ = _push(robot, np.zeros(2), 10.0)
@@ -101,7 +158,9 @@ def test_escapes_repeat_bit_for_bit():
 
 @pytest.mark.parametrize("field, value", [("window", 0.0), ("radius", -1.0),
                                           ("min_effort", 1.5), ("backoff", float("nan")),
-                                          ("gains", (1.0, -1.0)), ("blocked_time", 0.0)])
+                                          ("gains", (1.0, -1.0)), ("blocked_time", 0.0),
+                                          ("slow_window", 0.5), ("slow_radius", 0.01),
+                                          ("slow_window", float("inf"))])
 def test_settings_refuse_bad_values_naming_the_field(field, value):
     with pytest.raises(ValueError, match=rf"^escape\.{field}: (every entry )?must"):
         EscapeSettings(**{field: value})

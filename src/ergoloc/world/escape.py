@@ -13,7 +13,10 @@ watches what the robot actually does against what it is asked to do:
 - **Stall.**  Over the last ``window`` seconds the tracked position stayed
   within ``radius`` of where it was at the window's start, while the
   commanded controls asked for motion (their mean magnitude is at least
-  ``min_effort`` of the bound).
+  ``min_effort`` of the bound).  A robot jostling between the walls of a
+  pocket barely wider than itself moves more than ``radius`` within every
+  short window and goes nowhere, so a second, slower test asks the same
+  over ``slow_window`` seconds with ``slow_radius``.
 - **Contact normal.**  The robot was pushing into the obstacle, so the
   obstacle lies along the mean commanded control of the window; the
   estimated outward normal ``n`` is its opposite.
@@ -26,8 +29,10 @@ watches what the robot actually does against what it is asked to do:
   and changes side when a slide is blocked.  Each leg ends when the
   waypoint is within ``radius`` or after ``leg_timeout`` seconds; a leg
   that comes no closer to its waypoint is blocked by a second obstacle (a
-  wedge, the inside of a pocket) and tries other headings instead, first
-  at right angles to its own.  The
+  wedge, the inside of a pocket) and tries other headings instead: the
+  backing away first at right angles to its own, the slide first back the
+  way it came.  Turning does not restart a leg's clock, so an escape
+  lasts at most two ``leg_timeout``.  The
   controller's controls are ignored meanwhile; its statistics still see the
   robot's real motion.
 
@@ -53,11 +58,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ergoloc.validation import check_array, check_interval, check_positive, check_positive_array
+from ergoloc.validation import (
+    InvalidValue,
+    check_array,
+    check_interval,
+    check_positive,
+    check_positive_array,
+)
 from ergoloc.world.robot import Observation, RobotWrapper
 
 TURNS = tuple(np.radians([90, -90, 45, -45, 135, -135, 180]))
-"""Headings a blocked leg tries in turn, relative to its own (rad)."""
+"""Headings a blocked backing-away leg tries in turn, relative to its own (rad)."""
+SLIDE_TURNS = (math.pi, *TURNS[:-1])
+"""Headings a blocked slide tries in turn: first back the way it came, which is free."""
 
 
 def _turned(direction: np.ndarray, angle: float) -> np.ndarray:
@@ -79,6 +92,11 @@ class EscapeSettings:
     radius : float
         "Without progress": the position stays within this distance of the
         window's first position.  Also the tolerance of a waypoint.
+    slow_window, slow_radius : float
+        The slower test: no progress beyond ``slow_radius`` over
+        ``slow_window`` seconds (at least ``window`` and ``radius``).  The
+        defaults keep every stall, as :func:`longest_stall` measures it with
+        3 cm, below 5 s.
     min_effort : float in (0, 1]
         Mean control magnitude over the window, as a fraction of the bound,
         that counts as asking for motion (a robot told to stay is not stalled).
@@ -93,7 +111,8 @@ class EscapeSettings:
         into a leg; a leg that then comes less than half of ``radius``
         closer within ``blocked_time`` (so at the earliest twice this long
         into the leg) is blocked by a second obstacle and tries the
-        headings of ``TURNS`` in turn.
+        headings of ``TURNS`` (``SLIDE_TURNS`` for the slide) in turn,
+        within the leg's ``leg_timeout``.
     gains : tuple of float
         ``(k_p, k_d)`` of the waypoint law, 1/s^2 and 1/s (only their ratio
         and sign matter at full authority).
@@ -101,6 +120,8 @@ class EscapeSettings:
 
     window: float = 1.0
     radius: float = 0.02
+    slow_window: float = 3.0
+    slow_radius: float = 0.03
     min_effort: float = 0.3
     backoff: float = 0.08
     slide: float = 0.15
@@ -111,6 +132,12 @@ class EscapeSettings:
     def __post_init__(self):
         for name in ("window", "radius", "backoff", "slide", "leg_timeout", "blocked_time"):
             check_positive(f"escape.{name}", getattr(self, name))
+        for slow, fast in (("slow_window", "window"), ("slow_radius", "radius")):
+            value = check_positive(f"escape.{slow}", getattr(self, slow))
+            least = getattr(self, fast)
+            if value < least:
+                raise InvalidValue(f"escape.{slow}", f"must be >= escape.{fast} = {least:g}, "
+                                   f"got {value!r}")
         check_interval("escape.min_effort", self.min_effort, 0.0, 1.0, closed="right")
         check_positive_array("escape.gains", self.gains, (2,))
 
@@ -139,7 +166,7 @@ class EscapingRobot(RobotWrapper):
         self.settings = settings or EscapeSettings()
         self.escapes = 0
         self._history: list[tuple[float, np.ndarray, np.ndarray]] = []
-        self._legs: list[tuple[np.ndarray, float]] = []
+        self._legs: list[tuple[np.ndarray, float, tuple[float, ...]]] = []
         self._leg_start = 0.0
         self._leg_from = self._waypoint = np.zeros(0)
         self._turn = 0
@@ -172,39 +199,50 @@ class EscapingRobot(RobotWrapper):
         return dataclasses.replace(obs, info=info)
 
     def _watch(self, u: np.ndarray) -> None:
-        """Record the step and start an escape if the window shows a stall."""
+        """Record the step and start an escape if either test shows a stall."""
         obs, s = self._obs, self.settings
         self._history.append((obs.t, np.asarray(obs.position, dtype=float), u))
-        while self._history[0][0] < obs.t - s.window - 1e-9:
+        while self._history[0][0] < obs.t - s.slow_window - 1e-9:
             self._history.pop(0)
-        recent = self._history
-        if obs.t - recent[0][0] < s.window - 1e-6:
-            return
+        for window, radius in ((s.window, s.radius), (s.slow_window, s.slow_radius)):
+            push = self._stalled_push(window, radius)
+            if push is not None:
+                self._start_escape(self._history[-1][1], push / np.linalg.norm(push))
+                return
+
+    def _stalled_push(self, window: float, radius: float) -> np.ndarray | None:
+        """The mean control of the last ``window`` seconds if the robot stayed within
+        ``radius`` meanwhile while asked to move, else None."""
+        t = self._obs.t
+        recent = [h for h in self._history if h[0] >= t - window - 1e-9]
+        if t - recent[0][0] < window - 1e-6:
+            return None
         positions = np.array([p for _, p, _ in recent])
-        if np.max(np.linalg.norm(positions - positions[0], axis=1)) > s.radius:
-            return
+        if np.max(np.linalg.norm(positions - positions[0], axis=1)) > radius:
+            return None
         push = np.mean([c for _, _, c in recent], axis=0)
         effort = np.mean([np.linalg.norm(c, ord=np.inf) for _, _, c in recent])
-        if effort < s.min_effort * self.u_max or not np.linalg.norm(push) > 0:
-            return
-        self._start_escape(positions[-1], push / np.linalg.norm(push))
+        if effort < self.settings.min_effort * self.u_max or not np.linalg.norm(push) > 0:
+            return None
+        return push
 
     def _start_escape(self, position: np.ndarray, inward: np.ndarray) -> None:
         s = self.settings
         tangent = _turned(inward, self._side * math.pi / 2)
-        self._legs = [(-inward, s.backoff), (tangent, s.slide)]
+        self._legs = [(-inward, s.backoff, TURNS), (tangent, s.slide, SLIDE_TURNS)]
         self._begin_leg(position)
         self.escapes += 1
         self._history = []
 
     def _begin_leg(self, position: np.ndarray, turn: int = 0) -> None:
-        heading, distance = self._legs[0]
+        heading, distance, turns = self._legs[0]
         if turn:
-            heading = _turned(heading, TURNS[turn - 1])
+            heading = _turned(heading, turns[turn - 1])
+        else:
+            self._leg_start = self._obs.t
         self._turn = turn
         self._leg_from = np.asarray(position, dtype=float)
         self._waypoint = self._leg_from + distance * heading
-        self._leg_start = self._obs.t
         self._progress: list[tuple[float, float]] = []
 
     def _advance_legs(self) -> None:
@@ -216,7 +254,8 @@ class EscapingRobot(RobotWrapper):
             self._legs.pop(0)
             if self._legs:
                 self._begin_leg(position)
-        elif elapsed >= s.blocked_time and self._turn < len(TURNS) and self._blocked(position):
+        elif (elapsed >= s.blocked_time and self._turn < len(self._legs[0][2])
+              and self._blocked(position)):
             if len(self._legs) == 1:
                 self._side = -self._side
             self._begin_leg(position, self._turn + 1)
