@@ -135,6 +135,21 @@ def test_a_blocked_slide_goes_back_the_way_it_came_within_its_timeout(order):
     assert blocked > 0 and during[blocked:, 1].min() < 0.5 - 0.02
 
 
+def test_the_backing_away_goes_the_way_the_robot_came():
+    # Along the wall (up, at x = 0.49) for 2 s, then pushing into it: the escape heads back
+    # down the free path, not along the normal (-x), which in a pocket may meet a wall.
+    inner = WalledIntegrator(order=1)
+    robot = EscapingRobot(inner, u_max=1.0)
+    robot.reset()
+    inner.p = np.array([0.49, 0.3])
+    for _ in range(40):
+        robot.step(np.array([0.0, 0.1]), DT)
+    steps = [robot.step(np.array([1.0, 0.0]), DT).info["escaping"] for _ in range(40)]
+    start = steps.index(True)
+    first = inner.commands[40 + start + 1]
+    assert first[1] < 0 and abs(first[1]) > 5 * abs(first[0])
+
+
 def test_a_robot_told_to_stay_is_not_stalled():
     robot = EscapingRobot(WalledIntegrator(), u_max=1.0)
     obs, _, _ = _push(robot, np.zeros(2), 10.0)

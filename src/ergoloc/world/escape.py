@@ -22,15 +22,19 @@ watches what the robot actually does against what it is asked to do:
   estimated outward normal ``n`` is its opposite.
 - **Escape.**  The wrapper drives to two waypoints at full authority along
   its own PD law (``u`` along ``k_p (w - p) - k_d v``, scaled to the
-  bound): first it backs away along ``n`` by ``backoff``, then it slides
-  along the tangent by ``slide``, so that the controller resumes from
+  bound): first it backs away by ``backoff`` the way it came (towards the
+  latest tracked position of the last ``2 slow_window`` seconds that far
+  away, a path known to be free, which leads out of a pocket where ``n``
+  may point at a wall), or along ``n`` if it has not come that far; then it
+  slides along the tangent by ``slide``, so that the controller resumes from
   another point of the obstacle's boundary.  The slide keeps its side from
   one escape to the next, following the boundary as a bug algorithm does,
   and changes side when a slide is blocked.  Each leg ends when the
   waypoint is within ``radius`` or after ``leg_timeout`` seconds; a leg
   that comes no closer to its waypoint is blocked by a second obstacle (a
   wedge, the inside of a pocket) and tries other headings instead: the
-  backing away first at right angles to its own, the slide first back the
+  backing away first ``n`` (when it went the way it came), then at right
+  angles to its own heading, the slide first back the
   way it came.  Turning does not restart a leg's clock, so an escape
   lasts at most two ``leg_timeout``.  The
   controller's controls are ignored meanwhile; its statistics still see the
@@ -166,6 +170,7 @@ class EscapingRobot(RobotWrapper):
         self.settings = settings or EscapeSettings()
         self.escapes = 0
         self._history: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self._trail: list[tuple[float, np.ndarray]] = []
         self._legs: list[tuple[np.ndarray, float, tuple[float, ...]]] = []
         self._leg_start = 0.0
         self._leg_from = self._waypoint = np.zeros(0)
@@ -178,6 +183,7 @@ class EscapingRobot(RobotWrapper):
         self._obs = super().reset(seed)
         self.escapes = 0
         self._history, self._legs = [], []
+        self._trail = [(self._obs.t, np.asarray(self._obs.position, dtype=float))]
         self._side = 1.0
         return self._annotated(self._obs)
 
@@ -187,6 +193,7 @@ class EscapingRobot(RobotWrapper):
         u = check_array("u", u, (self.description.n_control,))
         applied = self._escape_control(u) if self._legs else u
         self._obs = self.robot.step(applied, duration)
+        self._remember_trail()
         if self._legs:
             self._advance_legs()
         else:
@@ -226,10 +233,32 @@ class EscapingRobot(RobotWrapper):
             return None
         return push
 
+    def _remember_trail(self) -> None:
+        """Keep the positions of the last ``2 slow_window`` seconds."""
+        t = self._obs.t
+        self._trail.append((t, np.asarray(self._obs.position, dtype=float)))
+        while self._trail[0][0] < t - 2.0 * self.settings.slow_window - 1e-9:
+            self._trail.pop(0)
+
+    def _came_from(self, position: np.ndarray) -> np.ndarray | None:
+        """Unit vector towards the latest remembered position at least ``backoff`` away
+        (the way the robot came, free), or None."""
+        for _, p in reversed(self._trail):
+            d = p - position
+            if np.linalg.norm(d) >= self.settings.backoff:
+                return d / np.linalg.norm(d)
+        return None
+
     def _start_escape(self, position: np.ndarray, inward: np.ndarray) -> None:
         s = self.settings
+        away, turns = -inward, TURNS
+        back = self._came_from(position)
+        if back is not None and back.size == 2:
+            # Back the way it came; blocked, first along the normal, then the usual turns.
+            turns = (math.atan2(back[0] * away[1] - back[1] * away[0], back @ away), *TURNS)
+            away = back
         tangent = _turned(inward, self._side * math.pi / 2)
-        self._legs = [(-inward, s.backoff, TURNS), (tangent, s.slide, SLIDE_TURNS)]
+        self._legs = [(away, s.backoff, turns), (tangent, s.slide, SLIDE_TURNS)]
         self._begin_leg(position)
         self.escapes += 1
         self._history = []
