@@ -98,9 +98,9 @@ class EscapeSettings:
         window's first position.  Also the tolerance of a waypoint.
     slow_window, slow_radius : float
         The slower test: no progress beyond ``slow_radius`` over
-        ``slow_window`` seconds (at least ``window`` and ``radius``).  The
-        defaults keep every stall, as :func:`longest_stall` measures it with
-        3 cm, below 5 s.
+        ``slow_window`` seconds (at least ``window`` and ``radius``).  With
+        the defaults no stall measured by :func:`longest_stall` with 3 cm
+        reached 5 s on the generated layouts of the README's measurements.
     min_effort : float in (0, 1]
         Mean control magnitude over the window, as a fraction of the bound,
         that counts as asking for motion (a robot told to stay is not stalled).
