@@ -33,10 +33,10 @@ watches what the robot actually does against what it is asked to do:
   waypoint is within ``radius`` or after ``leg_timeout`` seconds; a leg
   that comes no closer to its waypoint is blocked by a second obstacle (a
   wedge, the inside of a pocket) and tries other headings instead: the
-  backing away first ``n`` (when it went the way it came), then at right
-  angles to its own heading, the slide first back the
-  way it came.  Turning does not restart a leg's clock, so an escape
-  lasts at most two ``leg_timeout``.  The
+  backing away first along ``n`` (when it set off the way it came), then
+  at right angles to its own heading; the slide first back the way it
+  came.  Turning does not restart a leg's clock, so an escape lasts at
+  most two ``leg_timeout``.  The
   controller's controls are ignored meanwhile; its statistics still see the
   robot's real motion.
 
