@@ -20,6 +20,7 @@ from ergoloc.validation import (
     check_number,
     check_positive,
     check_positive_array,
+    check_probabilities,
     check_rate,
     check_settings,
     check_text,
@@ -140,3 +141,12 @@ def test_an_error_carries_its_field_and_rule_apart_from_the_message():
     assert isinstance(err, ValueError)
     assert (err.field, err.rule) == ("moves[1].at", "must be > 0, got -2.0")
     assert str(err) == "moves[1].at: must be > 0, got -2.0"
+
+
+def test_probabilities_any_shape_unless_one_is_asked_for():
+    np.testing.assert_array_equal(check_probabilities("p", [[0.0, 1.0]]), [[0.0, 1.0]])
+    with pytest.raises(InvalidValue, match=r"^p: must be a 1-D array, got shape \(1, 2\)$"):
+        check_probabilities("p", [[0.0, 1.0]], 1)
+    for bad in (1.5, -0.1, np.nan):
+        with pytest.raises(InvalidValue, match=r"^gamma: probabilities must lie in \[0, 1\]$"):
+            check_probabilities("gamma", [0.5, bad])

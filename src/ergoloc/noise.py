@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import xlogy
 
-from ergoloc.validation import check_weights
+from ergoloc.validation import check_probabilities, check_weights
 
 
 def contact_gain(false_positive: float, false_negative: float) -> float:
@@ -88,17 +88,6 @@ def evidence_ratio(false_positive: float, false_negative: float) -> float:
     return float(np.log((1.0 - fn) / fp) / np.log((1.0 - fp) / fn))
 
 
-def check_probabilities(p, name: str, ndim: int) -> np.ndarray:
-    """``p`` as a float array of ``ndim`` dimensions with entries in [0, 1], or a
-    ``ValueError`` naming ``name``."""
-    arr = np.asarray(p, dtype=float)
-    if arr.ndim != ndim:
-        raise ValueError(f"{name}: must be a {ndim}-D array, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr > 1):
-        raise ValueError(f"{name}: probabilities must lie in [0, 1]")
-    return arr
-
-
 def binary_entropy(p) -> np.ndarray:
     """Entropy in nats of a Bernoulli(p) variable, elementwise.
 
@@ -113,9 +102,7 @@ def binary_entropy(p) -> np.ndarray:
         ``-p log p - (1 - p) log(1 - p)``, exactly 0 at ``p = 0`` and ``p = 1``
         and ``log 2`` at ``p = 1/2``.
     """
-    arr = np.asarray(p, dtype=float)
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr > 1):
-        raise ValueError("p: probabilities must lie in [0, 1]")
+    arr = check_probabilities("p", p)
     return -xlogy(arr, arr) - xlogy(1.0 - arr, 1.0 - arr)
 
 
@@ -139,7 +126,7 @@ def mutual_information(p, weights) -> np.ndarray:
         ``H_b(sum_i w_i p_ij) - sum_i w_i H_b(p_ij)`` in nats, in ``[0, log 2]``
         (non-negative by concavity of ``H_b``; rounding below 0 is set to 0).
     """
-    prob = check_probabilities(p, "p", 2)
+    prob = check_probabilities("p", p, 2)
     w = check_weights("weights", weights, prob.shape[0])
     w = w / w.sum()
     marginal = np.clip(w @ prob, 0.0, 1.0)

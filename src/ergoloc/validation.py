@@ -133,9 +133,20 @@ def check_noise_rates(false_positive, false_negative) -> tuple[float, float]:
     fp = check_rate("false_positive", false_positive)
     fn = check_rate("false_negative", false_negative)
     if fp + fn >= 1.0:
-        raise InvalidValue("false_positive", f"must be < 1 - false_negative = {1.0 - fn:g} (a "
-                         f"reading carries no information at fp + fn = 1), got {fp!r}")
+        raise InvalidValue("false_positive", f"must be < 1 - false_negative = {1.0 - fn:g} "
+                           f"(a reading carries no information at fp + fn = 1), got {fp!r}")
     return fp, fn
+
+
+def check_probabilities(name: str, value, ndim: int | None = None) -> np.ndarray:
+    """Return ``value`` as a float array (of ``ndim`` dimensions, any if None) whose
+    entries are all in [0, 1]."""
+    arr = np.asarray(value, dtype=float)
+    if ndim is not None and arr.ndim != ndim:
+        raise InvalidValue(name, f"must be a {ndim}-D array, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr > 1):
+        raise InvalidValue(name, "probabilities must lie in [0, 1]")
+    return arr
 
 
 def check_integer(name: str, value, minimum: int = 0) -> int:
@@ -159,7 +170,7 @@ def check_event_times(name: str, times, end: float | None = None, key: str = "")
             raise InvalidValue(field, f"must be < {end:g}, got {_show(value)}")
         if i and x <= out[i - 1]:
             raise InvalidValue(field, f"must be > {name}[{i - 1}]{key} = {out[i - 1]:g} "
-                             f"(strictly increasing), got {_show(value)}")
+                               f"(strictly increasing), got {_show(value)}")
     return out
 
 
@@ -276,7 +287,7 @@ def check_bounded(name: str, value, bound, bound_name: str, shape=None) -> np.nd
     limit = np.asarray(bound, dtype=float)
     if np.any(np.abs(arr) > limit * (1.0 + _BOUND_SLACK)):
         raise InvalidValue(name, f"must satisfy |{name}_i| <= {bound_name} = {_show(limit)}, "
-                         f"got {_show(arr)}")
+                           f"got {_show(arr)}")
     return arr
 
 
@@ -312,10 +323,10 @@ def check_box(lower, upper, *, names=("lower", "upper"),
             if arr.shape != (dim,):
                 raise InvalidValue(name, f"must have shape ({dim},), got shape {arr.shape}")
     elif lo.size != hi.size or lo.size == 0:
-        raise InvalidValue(high_name, f"must have as many coordinates (>= 1) as "
-                         f"{'lower' if one else low_name}, got {hi.size} and {lo.size}")
+        raise InvalidValue(high_name, "must have as many coordinates (>= 1) as "
+                           f"{'lower' if one else low_name}, got {hi.size} and {lo.size}")
     if np.any(lo >= hi):
         rule = "lower < upper" if one else f"> {low_name}"
         raise InvalidValue(high_name, f"must be {rule} on every axis, got "
-                         f"lower={lo.tolist()} upper={hi.tolist()}")
+                           f"lower={lo.tolist()} upper={hi.tolist()}")
     return lo, hi

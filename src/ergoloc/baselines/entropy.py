@@ -36,7 +36,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ergoloc.noise import binary_entropy, check_probabilities
+from ergoloc.noise import binary_entropy
+from ergoloc.validation import check_probabilities
 
 __all__ = ["prediction_entropy"]
 
@@ -54,4 +55,4 @@ def prediction_entropy(p) -> np.ndarray:
     scores : ndarray, shape (N,)
         ``H_b(p_j)`` in nats, in ``[0, log 2]``.
     """
-    return binary_entropy(check_probabilities(p, "p", 1))
+    return binary_entropy(check_probabilities("p", p, 1))

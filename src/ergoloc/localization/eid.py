@@ -58,6 +58,7 @@ from ergoloc.localization.measurement import model_gradient
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.noise import mutual_information
 from ergoloc.validation import (
+    InvalidValue,
     check_array,
     check_instance,
     check_integer,
@@ -277,7 +278,7 @@ def expected_information_density(likelihood: ContactLikelihood, particles, weigh
     pts = check_array("points", points, (None, likelihood.dim))
     check_interval("disagreement", disagreement, 0.0, 1.0, closed="both")
     if disagreement > 0 and mode_window is None:
-        raise ValueError("disagreement: needs mode_window (the groups it compares)")
+        raise InvalidValue("disagreement", "needs mode_window (the groups it compares)")
     theta, w = _belief_sample(particles, weights, n_samples, rng, likelihood.pose_dim)
     if mode_window is None:
         labels = np.zeros(theta.shape[0], dtype=int)
