@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from ergoloc.localization.change_point import ChangeDetector
+from ergoloc.localization.estimate import mode_estimate
 from ergoloc.localization.filter_settings import FilterSettings
 from ergoloc.localization.likelihood import ContactLikelihood
 from ergoloc.localization.particle_filter import ParticleFilter
@@ -54,7 +55,8 @@ def test_a_jump_is_noticed_and_the_filter_converges_to_the_new_pose(model):
     # now holds the readings since then only.
     assert JUMP - 40 <= pf.segment_start <= JUMP + 200
     assert pf.history.n_readings == JUMP + 1200 - pf.segment_start
-    trans, rot = errors(pf.mode_estimate()[0], AFTER)
+    mode = mode_estimate(pf.particles, pf.weights, pf.settings.estimate_window)[0]
+    trans, rot = errors(mode, AFTER)
     assert trans < 0.03 and rot < math.radians(3.0)
     d = pf.diagnostics()
     assert d["change_points"] == pf.change_points and d["change_tests"] >= 10
@@ -69,7 +71,8 @@ def test_without_a_jump_the_detector_changes_nothing(model):
     np.testing.assert_array_equal(tested.particles, plain.particles)
     np.testing.assert_array_equal(tested.log_weights, plain.log_weights)
     assert tested.segment_start == 0
-    assert errors(tested.mode_estimate()[0], BEFORE)[0] < 0.03
+    mode = mode_estimate(tested.particles, tested.weights, tested.settings.estimate_window)[0]
+    assert errors(mode, BEFORE)[0] < 0.03
 
 
 def test_detector_timing_and_restart(model):

@@ -1,9 +1,15 @@
-"""Point estimates of a weighted SE(2) particle set: the mean, the mean of the heaviest mode."""
+"""Point estimates of a weighted SE(2) particle set: the mean, the mean of the heaviest mode,
+and the mean unless the history contradicts it."""
 
 import numpy as np
 import pytest
 
-from ergoloc.localization.estimate import mode_estimate, mode_labels, weighted_estimate
+from ergoloc.localization.estimate import (
+    mode_estimate,
+    mode_labels,
+    supported_estimate,
+    weighted_estimate,
+)
 
 WINDOW = (0.05, 0.1)
 
@@ -79,3 +85,62 @@ def test_mode_labels_of_a_diffuse_belief_is_one_remainder():
     labels = mode_labels(particles, np.full(200, 1 / 200), (0.05, 0.1), min_share=0.05,
                          max_modes=8)
     assert np.all(labels == 0)
+
+
+def _quadratic_score(centre, scale=1000.0):
+    """A history log-likelihood peaked at ``centre``: ``-scale |theta - centre|^2``."""
+    def score(poses):
+        d = np.asarray(poses) - np.asarray(centre)
+        d[:, 2] = np.angle(np.exp(1j * d[:, 2]))
+        return -scale * np.sum(d * d, axis=1)
+    return score
+
+
+def _split_belief(rng):
+    left = _cloud(rng, (0.3, 0.5, 0.2), 500)
+    right = _cloud(rng, (0.7, 0.5, 0.2), 500)
+    return np.vstack([left, right]), np.full(1000, 1e-3), left, right
+
+
+def test_a_split_mean_the_history_contradicts_gives_way_to_the_better_mode():
+    rng = np.random.default_rng(3)
+    th, w, _, right = _split_belief(rng)
+    score = _quadratic_score((0.7, 0.5, 0.2))
+    est, cov = supported_estimate(th, w, score(th), score, WINDOW, 3.0)
+    # The mean (x = 0.5) scores -40 nats; the right mode's window mean about 0.
+    mean = weighted_estimate(th, w)[0]
+    assert score(mean[None])[0] < -30
+    np.testing.assert_allclose(est[:2], right[:, :2].mean(axis=0), atol=1e-3)
+    assert abs(est[2] - 0.2) < 0.01
+    # The covariance is about the estimate and still holds the other mode's spread.
+    assert cov[0, 0] == pytest.approx(0.5 * 0.4 ** 2, rel=0.05)
+
+
+def test_the_mean_stands_within_the_margin_and_without_a_margin():
+    rng = np.random.default_rng(4)
+    th, w, _, _ = _split_belief(rng)
+    mean, cov = weighted_estimate(th, w)
+    flat = _quadratic_score((0.7, 0.5, 0.2), scale=10.0)   # the mean only 0.4 nats worse
+    for score, margin in ((flat, 3.0), (_quadratic_score((0.7, 0.5, 0.2)), np.inf)):
+        got = supported_estimate(th, w, score(th), score, WINDOW, margin)
+        np.testing.assert_array_equal(got[0], mean)
+        np.testing.assert_array_equal(got[1], cov)
+
+
+def test_no_reading_yet_keeps_the_mean():
+    rng = np.random.default_rng(5)
+    th, w, _, _ = _split_belief(rng)
+    def empty_history(poses):
+        return np.zeros(len(poses))
+    got, _ = supported_estimate(th, w, np.zeros(1000), empty_history, WINDOW, 3.0)
+    np.testing.assert_array_equal(got, weighted_estimate(th, w)[0])
+
+
+def test_an_extra_pose_no_particle_reached_can_be_the_estimate():
+    rng = np.random.default_rng(6)
+    th = _cloud(rng, (0.3, 0.5, 0.2), 1000)
+    w = np.full(1000, 1e-3)
+    optimum = np.array([0.62, 0.41, -1.0])
+    score = _quadratic_score(optimum)
+    est, _ = supported_estimate(th, w, score(th), score, WINDOW, 3.0, extra=(optimum,))
+    np.testing.assert_array_equal(est, optimum)

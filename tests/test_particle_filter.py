@@ -328,6 +328,7 @@ def test_mh_budget_bounds_the_sweeps(model):
     (dict(global_std=(0.01, 0.0)), "global_std"),
     (dict(global_first=0), "global_first"),
     (dict(global_margin=0.0), "global_margin"),
+    (dict(estimate_margin=-1.0), "estimate_margin"),
     (dict(bogus=1), "bogus"),
 ])
 def test_bad_filter_parameters(model, kwargs, field):
@@ -346,3 +347,25 @@ def test_bad_filter_inputs(model):
         pf.update([[np.nan, 0.0]], [0])
     with pytest.raises(ValueError, match="^readings:"):
         pf.update([[0.0, 0.0]], [3])
+
+
+def test_the_estimate_is_the_mean_unless_the_history_contradicts_it(model):
+    switched = []
+    for n_steps in (40, 120, 400):
+        pf = run_filter(model, seed=3, n_steps=n_steps, n_particles=300)
+        est, cov = pf.estimate()
+        mean = weighted_estimate(pf.particles, pf.weights)
+        ll = pf.history_log_likelihood(np.vstack([est, mean[0]]))
+        assert ll[0] >= ll[1]
+        if not np.array_equal(est, mean[0]):
+            assert ll[0] > ll[1] + pf.settings.estimate_margin
+        found = getattr(pf.moves.get("global"), "result", None)
+        if found is not None:
+            best = pf.history_log_likelihood(found.polished[None])[0]
+            assert ll[0] >= best - pf.settings.estimate_margin
+        pf.settings = pf.settings.updated(estimate_margin=np.inf)
+        for got, expected in zip(pf.estimate(), mean, strict=True):
+            np.testing.assert_array_equal(got, expected)
+        switched.append(not np.array_equal(est, mean[0]))
+    # 400 readings leave this belief split, its mean some 70 nats worse than a mode.
+    assert switched == [False, False, True]

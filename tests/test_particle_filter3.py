@@ -6,6 +6,7 @@ from scipy import stats
 
 from ergoloc.grids import grid_points
 from ergoloc.localization import ContactLikelihood, ParticleFilter
+from ergoloc.localization.estimate import mode_estimate
 from ergoloc.localization.prior3 import SE3Prior
 from ergoloc.localization.resampling import systematic_resample
 from ergoloc.models.grid import GridModel
@@ -82,7 +83,7 @@ def test_filter_concentrates_with_many_readings(problem):
     mean, _ = pf.estimate()
     assert np.linalg.norm(mean[:3] - TRUTH[0, :3]) < 0.03
     assert rotation_error(mean, TRUTH[0]) < 0.15
-    mode, _ = pf.mode_estimate()
+    mode, _ = mode_estimate(pf.particles, pf.weights, pf.settings.estimate_window)
     assert mode.shape == (6,)
     # A world that moves is planar: the SE(3) filter has a global kernel but no change test.
     assert "global" in pf.moves and pf.detector is None

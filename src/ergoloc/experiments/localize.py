@@ -46,6 +46,7 @@ from ergoloc.experiments.rundir import run_directory, write_csv, write_json
 from ergoloc.experiments.scenario import Scenario
 from ergoloc.experiments.threads import one_thread
 from ergoloc.localization import ParticleFilter
+from ergoloc.localization.estimate import mode_estimate
 from ergoloc.localization.history import MeasurementHistory
 from ergoloc.models import GridModel
 from ergoloc.world.transform import apply
@@ -204,7 +205,7 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
                       wall: float, duration: float) -> dict:
     trans, rot = result.errors
     theta_est, cov = pf.estimate()
-    theta_mode = pf.mode_estimate()[0]
+    theta_mode = mode_estimate(pf.particles, pf.weights, pf.settings.estimate_window)[0]
     diag = pf.diagnostics()
     checkpoints = {}
     for tc in CHECKPOINTS:

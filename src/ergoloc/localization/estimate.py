@@ -21,6 +21,14 @@ the covariance is that of the whole belief about it, so it still reports
 the other modes' spread.  A belief that fits in one window gives the plain
 mean.
 
+The filter's estimate is :func:`supported_estimate`: the weighted mean,
+unless another summary of the belief (the heaviest mode's mean, the mean of
+the best particle's window, the global search's optimum) explains the whole
+history better by more than a margin in nats; then the best of them.  So no
+summary of the same belief explains the readings better than the estimate by
+more than the margin, and a belief the readings do not contradict keeps the
+paper's expectation.
+
 **SE(3).**  Poses ``(t, r)`` (``r`` a rotation vector,
 :mod:`ergoloc.world.transform3`) are averaged by :func:`se3_estimate`: the
 translation linearly, the rotation as the unit quaternion ``q_bar``
@@ -33,7 +41,8 @@ translation distance and the geodesic angle.  :func:`mode_estimate` and
 
 Recommended import::
 
-    from ergoloc.localization.estimate import mode_estimate, weighted_estimate
+    from ergoloc.localization.estimate import (
+        mode_estimate, supported_estimate, weighted_estimate)
 """
 
 from __future__ import annotations
@@ -216,16 +225,87 @@ def mode_estimate(particles, weights, window) -> tuple[np.ndarray, np.ndarray]:
     idx = np.unique(np.minimum(np.searchsorted(cdf, quantiles), th.shape[0] - 1))
     members = _window_members(th[idx], th, window)
     best = int(np.argmax(members @ w))
-    local = np.where(members[best], w, 0.0)
+    mode = _window_mean(th, w, members[best], th[idx[best]])
+    return mode, covariance_about(th, w, mode)
+
+
+def _window_mean(th: np.ndarray, w: np.ndarray, members: np.ndarray,
+                 centre: np.ndarray) -> np.ndarray:
+    """Weighted mean of the particles ``members`` (a mask) about ``centre``, a pose of the
+    window (the angle averaged as deviations from the centre's); the centre itself if the
+    window holds no weight."""
+    local = np.where(members, w, 0.0)
+    if local.sum() <= 0.0:
+        return centre.copy()
     local /= local.sum()
-    if se3:
-        mode = se3_estimate(th, local)[0]
-        return mode, _se3_covariance_about(th, w, mode)
-    centre = th[idx[best], 2]
+    if th.shape[1] == 6:
+        return se3_estimate(th, local)[0]
     mode = np.empty(3)
     mode[:2] = local @ th[:, :2]
-    mode[2] = wrap_angle(centre + circular_mean(wrap_angle(th[:, 2] - centre), local))
-    return mode, _covariance_about(th, w, mode)
+    mode[2] = wrap_angle(centre[2] + circular_mean(wrap_angle(th[:, 2] - centre[2]), local))
+    return mode
+
+
+def covariance_about(particles, weights, centre) -> np.ndarray:
+    """``sum_i w_i d_i d_i^T`` of the deviations ``d_i`` of the particles ``(P, k)`` from a
+    pose ``centre`` (k = 3: wrapped angle; k = 6: local parametrization), shape (k, k)."""
+    th = np.asarray(particles, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    centre = np.asarray(centre, dtype=float)
+    if th.shape[1] == 6:
+        return _se3_covariance_about(th, w, centre)
+    return _covariance_about(th, w, centre)
+
+
+def supported_estimate(particles, weights, log_likelihood, score, window, margin,
+                       extra=()) -> tuple[np.ndarray, np.ndarray]:
+    """The weighted mean, unless the history explains another summary of the belief better
+    by more than ``margin`` nats; then that summary.
+
+    The candidates are the weighted mean (:func:`weighted_estimate` or
+    :func:`se3_estimate`), the mean of the heaviest mode (:func:`mode_estimate`),
+    the mean of the best particle's window (the particle of highest ``L_n``) and
+    the poses ``extra`` (the global search's last optimum).  Each is scored by the
+    history log-likelihood ``L_n``; the mean stands unless a candidate's ``L_n``
+    exceeds its own by more than ``margin``, and then the highest-scoring
+    candidate is the estimate.  So a belief split between modes, whose mean lies
+    where no pose explains the readings, is summarized by a pose of one of its
+    modes, while a belief the history does not contradict keeps the paper's
+    expectation.
+
+    Parameters
+    ----------
+    particles, weights, window
+        As in :func:`mode_estimate`.
+    log_likelihood : array_like, shape (P,)
+        ``L_n`` of every particle.
+    score : callable
+        ``score(poses (K, k)) -> (K,)``: ``L_n`` of poses over the history.
+    margin : float
+        Nats (> 0; ``inf`` always keeps the mean).
+    extra : sequence of array_like, shape (k,)
+        Further candidate poses.
+
+    Returns
+    -------
+    estimate : ndarray, shape (k,)
+    cov : ndarray, shape (k, k)
+        The belief's covariance about the estimate.
+    """
+    th = np.asarray(particles, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    mean, cov = (se3_estimate if th.shape[1] == 6 else weighted_estimate)(th, w)
+    if not np.isfinite(margin):
+        return mean, cov
+    best = th[int(np.argmax(log_likelihood))]
+    around_best = _window_mean(th, w, _window_members(best[None], th, window)[0], best)
+    candidates = np.vstack([mean, mode_estimate(th, w, window)[0], around_best,
+                            *(np.asarray(e, dtype=float) for e in extra)])
+    ll = np.asarray(score(candidates), dtype=float)
+    top = int(np.argmax(np.where(np.isfinite(ll), ll, -np.inf)))
+    if not ll[top] - ll[0] > margin:
+        return mean, cov
+    return candidates[top].copy(), covariance_about(th, w, candidates[top])
 
 
 def mode_labels(particles, weights, window, *, min_share: float, max_modes: int) -> np.ndarray:

@@ -84,6 +84,13 @@ class FilterSettings:
         ``ParticleFilter.mode_estimate``, the mean of the heaviest mode
         (:func:`~ergoloc.localization.estimate.mode_estimate`); default (0.05, 0.1),
         the global search's mode separation.
+    estimate_margin : float
+        Nats: :meth:`~ergoloc.localization.particle_filter.ParticleFilter.estimate` is
+        the weighted mean unless another summary of the belief (a mode's mean, the
+        best particle's window, the global search's optimum) explains the history
+        better by more than this
+        (:func:`~ergoloc.localization.estimate.supported_estimate`); > 0, ``inf``
+        keeps the paper's weighted mean always; default 3.0.
     change_rate : float
         Prior probability per reading that the environment moves, in [0, 1);
         a change point is declared when the windowed likelihood-ratio test
@@ -113,6 +120,7 @@ class FilterSettings:
     global_std: tuple[float, float] = (0.01, math.radians(1.0))
     global_prior_share: float = 0.1
     estimate_window: tuple[float, float] = (0.05, 0.1)
+    estimate_margin: float = 3.0
     change_rate: float = 1e-4
     change_window: int = 400
     change_period: int = 100
@@ -130,6 +138,7 @@ class FilterSettings:
             check_integer(name, getattr(self, name), 1)
         for name in ("jitter_scale", "global_margin"):
             check_positive(name, getattr(self, name))
+        check_positive("estimate_margin", self.estimate_margin, allow_inf=True)
         if self.history_cell is not None:
             check_non_negative("history_cell", self.history_cell)
         if self.decorrelation not in (None, "model"):

@@ -43,7 +43,7 @@ import numpy as np
 
 from ergoloc.localization.change_point import make_detector, restart_candidates
 from ergoloc.localization.diagnostics import filter_diagnostics
-from ergoloc.localization.estimate import mode_estimate
+from ergoloc.localization.estimate import supported_estimate
 from ergoloc.localization.filter_settings import FilterSettings
 from ergoloc.localization.history import MeasurementHistory
 from ergoloc.localization.likelihood import ContactLikelihood, as_readings
@@ -140,14 +140,13 @@ class ParticleFilter:
         return self.change_points[-1] if self.change_points else 0
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray]:
-        """Weighted mean pose (circular mean angle; SE(3): quaternion mean) and covariance,
-        shapes (k,), (k, k)."""
-        return self.state.estimate()
-
-    def mode_estimate(self) -> tuple[np.ndarray, np.ndarray]:
-        """Mean of the heaviest mode, never between two modes, and the covariance about it
-        (:func:`~ergoloc.localization.estimate.mode_estimate`, ``settings.estimate_window``)."""
-        return mode_estimate(self.state.particles, self.weights, self.settings.estimate_window)
+        """Weighted mean pose, unless the history contradicts it by ``estimate_margin`` nats
+        (:func:`~ergoloc.localization.estimate.supported_estimate`), and the covariance
+        about it, shapes (k,), (k, k)."""
+        s, st, found = self.settings, self.state, getattr(self.moves.get("global"), "result", None)
+        return supported_estimate(st.particles, st.weights, st.log_likelihood,
+                                  self.history_log_likelihood, s.estimate_window,
+                                  s.estimate_margin, () if found is None else (found.polished,))
 
     def best_particle(self) -> np.ndarray:
         """The particle of highest ``L_n``, shape (k,)."""
