@@ -5,9 +5,11 @@ Measured on the bundled ``paper-2d`` scenario (seed 0, default settings):
 - ``explore_wall_s``: wall time of stage 1 (60 s simulated) for each learner,
   with the scores it reached;
 - ``stage2_iteration_ms``: one stage 2 iteration at 1000 particles
-  (filter update with one reading, EID on the scenario's grid over W, phi_k
-  by quadrature, one ergodic control step), median and p95 over the
-  iterations of a 20 s run in which the EID is recomputed every step;
+  (filter update with one reading, the filter's estimate, EID on the
+  scenario's grid over W, phi_k by quadrature, one ergodic control step),
+  median and p95 over the iterations of a 20 s run in which the EID is
+  recomputed every step, and ``estimate_ms`` the estimate's own share
+  (median and p95);
 - ``demo_wall_s``: wall time of the demo pipeline (stage 1 then stage 2,
   60 s each, without writing figures).
 
@@ -56,18 +58,23 @@ def _stage2_iteration(scenario, model, seconds: float = 20.0) -> dict:
     ctrl.reset(obs.state)
     ctrl.set_target(basis.uniform_coefficients())
     shape = (loc.eid_grid, loc.eid_grid)
-    times = []
+    times, estimate_times = [], []
     for _ in range(int(seconds / dt)):
         start = time.perf_counter()
         u = ctrl.control(obs.state)
         obs = robot.step(u, dt)
         pf.update(obs.sample_positions, obs.sample_readings)
+        before = time.perf_counter()
+        pf.estimate()
+        estimate_times.append(time.perf_counter() - before)
         eid = expected_information_grid(likelihood, pf.particles, pf.weights, lower, upper,
                                         shape, rng=rng)
         ctrl.set_target(basis.coefficients_from_grid(eid))
         times.append(time.perf_counter() - start)
-    ms = 1e3 * np.asarray(times)
+    ms, est = 1e3 * np.asarray(times), 1e3 * np.asarray(estimate_times)
     return {"median": round(float(np.median(ms)), 3), "p95": round(float(np.percentile(ms, 95)), 3),
+            "estimate_ms": {"median": round(float(np.median(est)), 3),
+                            "p95": round(float(np.percentile(est, 95)), 3)},
             "iterations": len(times), "eid_grid": list(shape)}
 
 
