@@ -80,8 +80,10 @@ def test_summary_counts_match_the_table(run):
         assert s["successes"] == sum(float(r["success"]) == 1.0 for r in mine)
         for kind in ("search", "model", "error"):
             assert s["failures"][kind] == sum(r["failure"] == kind for r in mine)
-        assert {r["mode_success"] for r in mine} <= {"0.0", "1.0"}
-        assert s["mode_successes"] == sum(float(r["mode_success"]) == 1.0 for r in mine)
+        for name in ("mode", "mean"):
+            assert {r[f"{name}_success"] for r in mine} <= {"0.0", "1.0"}
+            assert s[f"{name}_successes"] == sum(float(r[f"{name}_success"]) == 1.0
+                                                 for r in mine)
     assert summary["success_rate"] == summary["per_controller"]["ergodic"]["success_rate"]
     assert (summary["first_seed"], summary["last_seed"]) == (1000, 1001)
     pair = summary["paired"][0]

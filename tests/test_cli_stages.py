@@ -51,6 +51,11 @@ def test_localize_command_writes_run(tmp_path, explored):
     assert result.exit_code == 0, result.output
     metrics = json.loads((out / "metrics.json").read_text())
     assert len(metrics["theta_est"]) == 3
+    # The weighted mean is reported beside the estimate, with its own errors.
+    mean, truth = np.asarray(metrics["theta_mean"]), np.asarray(metrics["theta_true"])
+    turn = abs(np.angle(np.exp(1j * (mean[2] - truth[2]))))
+    np.testing.assert_allclose(metrics["mean_errors"],
+                               [np.hypot(*(mean[:2] - truth[:2])), turn], rtol=1e-12)
     assert (out / "estimates.csv").read_text().startswith("t,tx_est,ty_est,phi_est")
 
 

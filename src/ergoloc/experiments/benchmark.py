@@ -60,7 +60,7 @@ COLUMNS = ("layout", "controller", "seed", "tx", "ty", "phi", "tx_est", "ty_est"
            "translation_error", "rotation_error", "success", "failure", "auc", "brier",
            "objects_found", "objects_total", "contacts", "time_to_converge_s",
            "time_to_recover_s", "change_points", "history_ll_true", "history_ll_estimate",
-           "history_ll_best", "mode_success",
+           "history_ll_best", "mode_success", "mean_success",
            "explore_longest_stall_s", "localize_longest_stall_s", "escapes",
            "explore_wall_time_s", "wall_time_s", "error")
 #: Localization figures are drawn for this many of the worst runs.
@@ -101,6 +101,14 @@ def _nan(value) -> float:
     return math.nan if value is None else float(value)
 
 
+def _within_tolerance(errors) -> float:
+    """1.0 if errors ``(translation, rotation)`` are within the success tolerance, 0.0 if
+    not, nan without errors."""
+    if errors is None:
+        return math.nan
+    return float(errors[0] <= SUCCESS_TOLERANCE[0] and errors[1] <= SUCCESS_TOLERANCE[1])
+
+
 def _rows_of(trial: dict, scenario: Scenario, controllers) -> list[dict]:
     """One ``trials.csv`` row per controller of a layout's trial."""
     runs = {(r["stage"], r["controller"]): r for r in trial["rows"]}
@@ -112,7 +120,7 @@ def _rows_of(trial: dict, scenario: Scenario, controllers) -> list[dict]:
         error = e.get("error") or lo.get("error") or ""
         est = lo.get("theta_est", [None] * 3)
         success = bool(lo["success"]) if "theta_est" in lo else None
-        mode = lo.get("mode_errors")
+        mode, mean = lo.get("mode_errors"), lo.get("mean_errors")
         rows.append({
             "layout": trial["layout"], "controller": name, "seed": trial["seed"],
             "tx": theta[0], "ty": theta[1], "phi": theta[2],
@@ -132,8 +140,8 @@ def _rows_of(trial: dict, scenario: Scenario, controllers) -> list[dict]:
             "history_ll_true": _nan(lo.get("history_ll_true")),
             "history_ll_estimate": _nan(lo.get("history_ll_estimate")),
             "history_ll_best": _nan(lo.get("history_ll_best")),
-            "mode_success": math.nan if mode is None else float(
-                mode[0] <= SUCCESS_TOLERANCE[0] and mode[1] <= SUCCESS_TOLERANCE[1]),
+            "mode_success": _within_tolerance(mode),
+            "mean_success": _within_tolerance(mean),
             "explore_longest_stall_s": _nan(e.get("longest_stall_s")),
             "localize_longest_stall_s": _nan(lo.get("longest_stall_s")),
             "escapes": _nan(None if not (e or lo) else
@@ -217,6 +225,7 @@ def _controller_summary(rows: list[dict], stage: str) -> dict:
         "rotation_error_median": _median(r["rotation_error"] for r in rows),
         "time_to_converge_median_s": _median(converged), "converged": len(converged),
         "mode_successes": int(sum(r["mode_success"] == 1.0 for r in rows)),
+        "mean_successes": int(sum(r["mean_success"] == 1.0 for r in rows)),
         **_recovery_summary(rows),
     })
     return out
@@ -305,8 +314,9 @@ def summary_markdown(summary: dict) -> str:
         lines.append(f"| {c} | {loc} | {f['search']} / {f['model']} / {f['error']} | "
                      f"{_fmt(s['auc_median'])} | {s['all_objects_found']}/{s['trials']} |")
     lines.append("")
-    lines += [f"- {c}: {s['mode_successes']}/{s['trials']} succeed with the mean of the "
-              "heaviest mode as estimate instead of the weighted mean"
+    lines += [f"- {c}: with the mean of the heaviest mode as estimate "
+              f"{s['mode_successes']}/{s['trials']} succeed, with the weighted mean "
+              f"{s['mean_successes']}/{s['trials']}"
               for c, s in per.items() if "mode_successes" in s]
     lines += [f"- {c}: {s['recovered']}/{s['trials']} recovered after the world's last move "
               f"(median {_fmt(s['time_to_recover_median_s'], '.1f')} s, longest "

@@ -206,6 +206,7 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
     trans, rot = result.errors
     theta_est, cov = pf.estimate()
     theta_mode = mode_estimate(pf.particles, pf.weights, pf.settings.estimate_window)[0]
+    theta_mean = pf.state.estimate()[0]
     diag = pf.diagnostics()
     checkpoints = {}
     for tc in CHECKPOINTS:
@@ -229,6 +230,8 @@ def _localize_metrics(result: LocalizeResult, pf: ParticleFilter, n_particles: i
         "theta_cov": cov.tolist(),
         "theta_mode": theta_mode.tolist(),
         "mode_errors": [float(e) for e in pose_errors(theta_mode, result.theta_true)],
+        "theta_mean": theta_mean.tolist(),
+        "mean_errors": [float(e) for e in pose_errors(theta_mean, result.theta_true)],
         "translation_error": final_t,
         "rotation_error": final_r,
         "success": bool(success),

@@ -80,10 +80,10 @@ class FilterSettings:
     global_prior_share : float
         Share of the prior in that proposal, in [0, 1); default 0.1.
     estimate_window : tuple of float
-        Translation radius and angle half-width (rad) of a mode for
-        ``ParticleFilter.mode_estimate``, the mean of the heaviest mode
-        (:func:`~ergoloc.localization.estimate.mode_estimate`); default (0.05, 0.1),
-        the global search's mode separation.
+        Translation radius and angle half-width (rad) of a mode for the mean of the
+        heaviest mode (:func:`~ergoloc.localization.estimate.mode_estimate`) and the
+        estimate's candidates (``estimate_margin``); default (0.05, 0.1), the global
+        search's mode separation.
     estimate_margin : float
         Nats: :meth:`~ergoloc.localization.particle_filter.ParticleFilter.estimate` is
         the weighted mean unless another summary of the belief (a mode's mean, the
