@@ -216,17 +216,28 @@ def mode_estimate(particles, weights, window) -> tuple[np.ndarray, np.ndarray]:
     """
     th = np.asarray(particles, dtype=float)
     w = np.asarray(weights, dtype=float)
+    mean, cov = _mean_and_covariance(th, w)
+    mode = _heaviest_mode(th, w, window, mean)
+    return (mean, cov) if mode is mean else (mode, covariance_about(th, w, mode))
+
+
+def _mean_and_covariance(th: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`weighted_estimate`, or :func:`se3_estimate` for poses of 6 columns."""
     se3 = th.ndim == 2 and th.shape[1] == 6
-    mean, cov = (se3_estimate if se3 else weighted_estimate)(th, w)
+    return (se3_estimate if se3 else weighted_estimate)(th, w)
+
+
+def _heaviest_mode(th: np.ndarray, w: np.ndarray, window, mean: np.ndarray) -> np.ndarray:
+    """The mean of the heaviest mode (:func:`mode_estimate`), or ``mean`` itself (the same
+    object) when the whole belief fits in the window about it."""
     if np.all(_window_members(mean[None], th, window)[0] | (w == 0)):
-        return mean, cov
+        return mean
     cdf = np.cumsum(w)
     quantiles = (np.arange(MODE_CANDIDATES) + 0.5) / MODE_CANDIDATES * cdf[-1]
     idx = np.unique(np.minimum(np.searchsorted(cdf, quantiles), th.shape[0] - 1))
     members = _window_members(th[idx], th, window)
     best = int(np.argmax(members @ w))
-    mode = _window_mean(th, w, members[best], th[idx[best]])
-    return mode, covariance_about(th, w, mode)
+    return _window_mean(th, w, members[best], th[idx[best]])
 
 
 def _window_mean(th: np.ndarray, w: np.ndarray, members: np.ndarray,
@@ -294,12 +305,12 @@ def supported_estimate(particles, weights, log_likelihood, score, window, margin
     """
     th = np.asarray(particles, dtype=float)
     w = np.asarray(weights, dtype=float)
-    mean, cov = (se3_estimate if th.shape[1] == 6 else weighted_estimate)(th, w)
+    mean, cov = _mean_and_covariance(th, w)
     if not np.isfinite(margin):
         return mean, cov
     best = th[int(np.argmax(log_likelihood))]
     around_best = _window_mean(th, w, _window_members(best[None], th, window)[0], best)
-    candidates = np.vstack([mean, mode_estimate(th, w, window)[0], around_best,
+    candidates = np.vstack([mean, _heaviest_mode(th, w, window, mean), around_best,
                             *(np.asarray(e, dtype=float) for e in extra)])
     ll = np.asarray(score(candidates), dtype=float)
     top = int(np.argmax(np.where(np.isfinite(ll), ll, -np.inf)))
