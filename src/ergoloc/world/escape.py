@@ -169,8 +169,9 @@ class EscapingRobot(RobotWrapper):
         self.u_max = check_positive("u_max", u_max)
         self.settings = settings or EscapeSettings()
         self.escapes = 0
-        self._history: list[tuple[float, np.ndarray, np.ndarray]] = []
-        self._trail: list[tuple[float, np.ndarray]] = []
+        #: (t, tracked position, controller's control or None) of the last 2 slow_window s.
+        self._trail: list[tuple[float, np.ndarray, np.ndarray | None]] = []
+        self._watch_from = 0.0
         self._legs: list[tuple[np.ndarray, float, tuple[float, ...]]] = []
         self._leg_start = 0.0
         self._leg_from = self._waypoint = np.zeros(0)
@@ -182,8 +183,9 @@ class EscapingRobot(RobotWrapper):
         """Reset the wrapped robot and forget every stall."""
         self._obs = super().reset(seed)
         self.escapes = 0
-        self._history, self._legs = [], []
-        self._trail = [(self._obs.t, np.asarray(self._obs.position, dtype=float))]
+        self._legs = []
+        self._trail = [(self._obs.t, np.asarray(self._obs.position, dtype=float), None)]
+        self._watch_from = self._obs.t
         self._side = 1.0
         return self._annotated(self._obs)
 
@@ -193,11 +195,13 @@ class EscapingRobot(RobotWrapper):
         u = check_array("u", u, (self.description.n_control,))
         applied = self._escape_control(u) if self._legs else u
         self._obs = self.robot.step(applied, duration)
-        self._remember_trail()
+        self._remember_trail(u)
         if self._legs:
             self._advance_legs()
+            if not self._legs:
+                self._watch_from = self._obs.t
         else:
-            self._watch(u)
+            self._watch()
         return self._annotated(self._obs)
 
     # ------------------------------------------------------------ internals
@@ -205,23 +209,22 @@ class EscapingRobot(RobotWrapper):
         info = {**obs.info, "escapes": self.escapes, "escaping": bool(self._legs)}
         return dataclasses.replace(obs, info=info)
 
-    def _watch(self, u: np.ndarray) -> None:
-        """Record the step and start an escape if either test shows a stall."""
-        obs, s = self._obs, self.settings
-        self._history.append((obs.t, np.asarray(obs.position, dtype=float), u))
-        while self._history[0][0] < obs.t - s.slow_window - 1e-9:
-            self._history.pop(0)
+    def _watch(self) -> None:
+        """Start an escape if either test shows a stall over the steps watched (those after
+        the reset or the last escape)."""
+        s = self.settings
+        watched = [h for h in self._trail if h[0] > self._watch_from]
         for window, radius in ((s.window, s.radius), (s.slow_window, s.slow_radius)):
-            push = self._stalled_push(window, radius)
+            push = self._stalled_push(watched, window, radius)
             if push is not None:
-                self._start_escape(self._history[-1][1], push / np.linalg.norm(push))
+                self._start_escape(watched[-1][1], push / np.linalg.norm(push))
                 return
 
-    def _stalled_push(self, window: float, radius: float) -> np.ndarray | None:
-        """The mean control of the last ``window`` seconds if the robot stayed within
-        ``radius`` meanwhile while asked to move, else None."""
+    def _stalled_push(self, watched: list, window: float, radius: float) -> np.ndarray | None:
+        """The mean control of the last ``window`` seconds of the ``watched`` steps if the
+        robot stayed within ``radius`` meanwhile while asked to move, else None."""
         t = self._obs.t
-        recent = [h for h in self._history if h[0] >= t - window - 1e-9]
+        recent = [h for h in watched if h[0] >= t - window - 1e-9]
         if t - recent[0][0] < window - 1e-6:
             return None
         positions = np.array([p for _, p, _ in recent])
@@ -233,17 +236,17 @@ class EscapingRobot(RobotWrapper):
             return None
         return push
 
-    def _remember_trail(self) -> None:
-        """Keep the positions of the last ``2 slow_window`` seconds."""
+    def _remember_trail(self, u: np.ndarray) -> None:
+        """Keep the positions and controls of the last ``2 slow_window`` seconds."""
         t = self._obs.t
-        self._trail.append((t, np.asarray(self._obs.position, dtype=float)))
+        self._trail.append((t, np.asarray(self._obs.position, dtype=float), u))
         while self._trail[0][0] < t - 2.0 * self.settings.slow_window - 1e-9:
             self._trail.pop(0)
 
     def _came_from(self, position: np.ndarray) -> np.ndarray | None:
         """Unit vector towards the latest remembered position at least ``backoff`` away
         (the way the robot came, free), or None."""
-        for _, p in reversed(self._trail):
+        for _, p, _ in reversed(self._trail):
             d = p - position
             if np.linalg.norm(d) >= self.settings.backoff:
                 return d / np.linalg.norm(d)
@@ -261,7 +264,7 @@ class EscapingRobot(RobotWrapper):
         self._legs = [(away, s.backoff, turns), (tangent, s.slide, SLIDE_TURNS)]
         self._begin_leg(position)
         self.escapes += 1
-        self._history = []
+        self._watch_from = math.inf
 
     def _begin_leg(self, position: np.ndarray, turn: int = 0) -> None:
         heading, distance, turns = self._legs[0]
